@@ -1,0 +1,21 @@
+"""octrans — optimal control by direct transcription.
+
+State a continuous problem once with :class:`Problem`, solve it with :func:`solve` on a
+chosen transcription and NLP solver, and check the :class:`Solution` it returns.
+"""
+__version__ = "0.1.0"
+
+from .api import problem, problems, solve, solvers, transcriptions
+from .errors import (DefinitionError, DefinitionTypeError, OctransError, SolutionFileError, SolveError,
+                     UnknownNameError)
+from .io import load
+from .problem import Problem
+from .solution import Solution
+from .status import Status
+from .verify import PropagationCheck
+
+__all__ = [
+    "Problem", "Solution", "Status", "PropagationCheck", "solve", "load", "problem", "problems",
+    "solvers", "transcriptions", "OctransError", "DefinitionError", "DefinitionTypeError",
+    "UnknownNameError", "SolveError", "SolutionFileError", "__version__",
+]

@@ -1,0 +1,148 @@
+"""The top-level functions: ``solve``, the registry listings and ``problem``."""
+from __future__ import annotations
+
+import inspect
+import time
+from typing import Any
+
+from . import registry
+from .errors import DefinitionError, DefinitionTypeError, SolveError
+from .problem import Problem
+from .solvers.base import NLPSolver
+from .transcriptions.base import Transcription
+
+
+def transcriptions() -> list[str]:
+    """Names of the registered transcriptions (built-ins and entry points)."""
+    return registry.available("transcription")
+
+
+def solvers() -> list[str]:
+    """Names of the registered NLP solvers."""
+    return registry.available("solver")
+
+
+def problems() -> list[str]:
+    """Names of the registered problems (from the ``octrans.problems`` entry points)."""
+    return registry.available("problem")
+
+
+def problem(name: str, **params: Any) -> Problem:
+    """Build the registered problem ``name`` with its parameters, e.g. ``problem("tether", maneuver="boost")``."""
+    factory = registry.lookup("problem", name)
+    try:
+        sig = inspect.signature(factory)
+    except (TypeError, ValueError):
+        sig = None
+    if sig is not None and not any(p.kind == p.VAR_KEYWORD for p in sig.parameters.values()):
+        unknown = sorted(set(params) - set(sig.parameters))
+        if unknown:
+            raise DefinitionError(
+                f"problem {name!r} has no parameter {unknown[0]!r}; it takes: {', '.join(sig.parameters) or '(none)'}"
+            )
+    return factory(**params)
+
+
+def _transcription(transcription, mesh: dict[str, Any]) -> Transcription:
+    if isinstance(transcription, Transcription):
+        if any(v is not None for v in mesh.values()):
+            raise DefinitionError("give mesh arguments (nodes=, segments=, degree=) either to the transcription instance or to solve(), not both")
+        return transcription
+    if isinstance(transcription, str):
+        cls = registry.lookup("transcription", transcription)
+    elif isinstance(transcription, type) and issubclass(transcription, Transcription):
+        cls = transcription
+    else:
+        raise DefinitionTypeError(
+            f"transcription must be a name ({', '.join(transcriptions())}), a Transcription class or instance; "
+            f"got {transcription!r}"
+        )
+    given = {k: v for k, v in mesh.items() if v is not None}
+    wrong = sorted(set(given) - set(cls.mesh_arguments))
+    if wrong:
+        raise DefinitionError(
+            f"transcription {cls.name!r} takes {', '.join(cls.mesh_arguments)}, not {wrong[0]}="
+        )
+    return cls(**given)
+
+
+def _solver(solver, options: dict[str, Any] | None) -> NLPSolver:
+    options = dict(options or {})
+    if isinstance(solver, NLPSolver):
+        if options:
+            raise DefinitionError("give solver_options to the solver instance or to solve(), not both")
+        return solver
+    if isinstance(solver, str):
+        cls = registry.lookup("solver", solver)
+    elif isinstance(solver, type) and issubclass(solver, NLPSolver):
+        cls = solver
+    else:
+        raise DefinitionTypeError(f"solver must be a name ({', '.join(solvers())}), an NLPSolver class or instance; got {solver!r}")
+    return cls(**options)
+
+
+def solve(
+    problem: Problem,
+    transcription: Any = "hermite-simpson",
+    *,
+    nodes: int | None = None,
+    segments: int | None = None,
+    degree: int | None = None,
+    mesh: Any = None,
+    solver: Any = "ipopt",
+    solver_options: dict[str, Any] | None = None,
+    guess: Any = None,
+    raise_on_failure: bool = False,
+    verbose: bool = False,
+):
+    """Transcribe ``problem``, solve the NLP and return a :class:`~octrans.solution.Solution`.
+
+    Parameters
+    ----------
+    problem : Problem
+    transcription : str, Transcription class or instance
+        ``"trapezoidal"``, ``"hermite-simpson"``, ``"hermite-simpson-separated"``, ...
+    nodes, segments, degree, mesh :
+        The mesh: local schemes take ``nodes=`` (default 50) or ``mesh=``; pseudospectral
+        ones ``segments=`` and ``degree=``.
+    solver : str, NLPSolver class or instance
+        ``"ipopt"`` or ``"sqp"``; ``solver_options`` are passed to it.
+    guess : Solution, optional
+        Warm start from a previous solution on any mesh.
+    raise_on_failure : bool
+        Raise :class:`~octrans.errors.SolveError` instead of returning ``success == False``.
+    verbose : bool
+        Print the solver's line per iteration.
+    """
+    if not isinstance(problem, Problem):
+        raise DefinitionTypeError(f"solve() needs an octrans Problem, got {type(problem).__name__}")
+    if guess is not None and not hasattr(guess, "interpolate"):
+        raise DefinitionTypeError(f"guess= must be an octrans Solution, got {type(guess).__name__}")
+    mesh_args = {"nodes": nodes, "segments": segments, "degree": degree, "mesh": mesh}
+    if isinstance(transcription, str) and transcription in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated") \
+            and nodes is None and mesh is None:
+        mesh_args["nodes"] = 50
+    scheme = _transcription(transcription, mesh_args)
+    options = dict(solver_options or {})
+    if verbose:
+        options.setdefault("verbose", True)
+    nlp_solver = _solver(solver, options)
+    t_start = time.perf_counter()
+    ocp = problem.compile()
+    nlp = scheme.transcribe(ocp, guess=guess)
+    t_transcribe = time.perf_counter() - t_start
+    result = nlp_solver.solve(nlp)
+    t_solve_end = time.perf_counter()
+    sol = scheme.reconstruct(ocp, nlp, result)
+    t_end = time.perf_counter()
+    sol.stats.update({
+        "solver": nlp_solver.name,
+        "transcription": scheme.name,
+        "wall_time": t_end - t_start,
+        "transcribe_time": t_transcribe,
+        "solve_time": result.stats.get("solve_time", t_solve_end - t_start - t_transcribe),
+        "reconstruct_time": t_end - t_solve_end,
+    })
+    if raise_on_failure and not sol.success:
+        raise SolveError(sol.status.value, sol.message)
+    return sol

@@ -1,0 +1,186 @@
+"""The result of a solve: trajectory, costates, Hamiltonian, dense output, statistics."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .status import Status
+
+
+@dataclass
+class Solution:
+    """A solved (or failed) optimal control problem in user units.
+
+    ``costates`` and ``hamiltonian`` are those of the problem in its *minimisation* form
+    (a maximisation is solved as the minimum of the negated objective), so for a minimum-time
+    problem ``H = -1`` and a maximised final state has costate ``-1`` at the final time.
+    """
+
+    problem_name: str
+    transcription: str
+    success: bool
+    status: Status
+    message: str
+    objective: float
+    t: np.ndarray
+    states: dict[str, np.ndarray]
+    controls: dict[str, np.ndarray]
+    parameters: dict[str, float]
+    costates: dict[str, np.ndarray]
+    hamiltonian: np.ndarray | None
+    stats: dict[str, Any]
+    dense: dict[str, np.ndarray] = field(repr=False, default_factory=dict)
+    sense: int = 1
+    metadata: dict[str, Any] = field(default_factory=dict)
+    _ocp: Any = field(default=None, repr=False, compare=False)
+    nlp_result: Any = field(default=None, repr=False, compare=False)
+
+    # -- construction ------------------------------------------------------------
+    @classmethod
+    def from_parts(cls, *, ocp, transcription, result, t, X, U, P, costates, hamiltonian, dense, nlp) -> "Solution":
+        sx = {n: X[i].copy() for i, n in enumerate(ocp.state_names)}
+        su = {n: U[i].copy() for i, n in enumerate(ocp.control_names)}
+        lam = {} if costates is None else {n: costates[i].copy() for i, n in enumerate(ocp.state_names)}
+        nlp_size = {
+            "variables": nlp.n,
+            "constraints": nlp.m,
+            "equality_constraints": int(np.sum(nlp.lbg == nlp.ubg)),
+        }
+        return cls(
+            problem_name=ocp.name,
+            transcription=transcription.name,
+            success=result.status.success,
+            status=result.status,
+            message=result.message,
+            objective=float(ocp.sense * result.f),
+            t=np.asarray(t, dtype=float).copy(),
+            states=sx, controls=su,
+            parameters={n: float(P[i]) for i, n in enumerate(ocp.parameter_names)},
+            costates=lam,
+            hamiltonian=None if hamiltonian is None else np.asarray(hamiltonian, dtype=float).ravel(),
+            stats={**nlp_size, "iterations": result.iterations, **result.stats},
+            dense={k: np.asarray(v, dtype=float) for k, v in dense.items()},
+            sense=ocp.sense,
+            metadata={"transcription_config": transcription.describe()},
+            _ocp=ocp,
+            nlp_result=result,
+        )
+
+    # -- time ------------------------------------------------------------------------
+    @property
+    def t0(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def tf(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def state_names(self) -> list[str]:
+        return list(self.states)
+
+    @property
+    def control_names(self) -> list[str]:
+        return list(self.controls)
+
+    # -- derived checks ---------------------------------------------------------------
+    @property
+    def hamiltonian_spread(self) -> float:
+        """max H - min H over the nodes (0 for an exactly constant Hamiltonian)."""
+        if self.hamiltonian is None or self.hamiltonian.size == 0:
+            return float("nan")
+        return float(np.max(self.hamiltonian) - np.min(self.hamiltonian))
+
+    def hamiltonian_arcs(self, control: str | None = None, tol: float = 1e-6) -> list[tuple[float, float, float]]:
+        """(t_start, t_end, spread of H) on each arc between switches of a bounded control.
+
+        An arc is a maximal run of nodes on which ``control`` stays at its lower bound, its
+        upper bound, or strictly inside; on bang-bang problems H jumps at the switches by a
+        grid-dependent amount, so the spread per arc is the meaningful optimality check.
+        """
+        if self.hamiltonian is None or not self.controls:
+            return []
+        name = control or next(iter(self.controls))
+        u = self.controls[name]
+        lo, hi = np.min(u), np.max(u)
+        span = max(hi - lo, 1e-300)
+        label = np.where(u <= lo + tol * span, -1, np.where(u >= hi - tol * span, 1, 0))
+        arcs, start = [], 0
+        for k in range(1, u.size + 1):
+            if k == u.size or label[k] != label[start]:
+                H = self.hamiltonian[start:k]
+                arcs.append((float(self.t[start]), float(self.t[k - 1]), float(H.max() - H.min())))
+                start = k
+        return arcs
+
+    # -- dense output ------------------------------------------------------------------
+    def _scheme(self):
+        from .registry import lookup
+
+        return lookup("transcription", self.transcription)
+
+    def interpolate(self, t) -> dict[str, np.ndarray]:
+        """States and controls at any times within [t0, tf], consistent with the scheme."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        if np.any(~np.isfinite(tt)):
+            raise ValueError("interpolate(t): t contains NaN or inf")
+        span = self.tf - self.t0
+        if np.any(tt < self.t0 - 1e-9 * abs(span)) or np.any(tt > self.tf + 1e-9 * abs(span)):
+            raise ValueError(f"interpolate(t): times must lie in [t0, tf] = [{self.t0}, {self.tf}]")
+        X, U = self._scheme().dense_output(self.dense, np.clip(tt, self.t0, self.tf))
+        out = {n: X[i] for i, n in enumerate(self.states)}
+        out.update({n: U[i] for i, n in enumerate(self.controls)})
+        if np.ndim(t) == 0:
+            out = {k: float(v[0]) for k, v in out.items()}
+        return out
+
+    def control_function(self):
+        """``u(t)`` as a callable returning the control vector (for propagation)."""
+        names = list(self.controls)
+
+        def u(t: float) -> np.ndarray:
+            vals = self.interpolate(np.array([t]))
+            return np.array([vals[n][0] for n in names])
+
+        return u
+
+    def verify(self, problem=None, *, rtol: float = 1e-10, atol: float | None = None, method: str = "DOP853"):
+        """Propagate the interpolated control from the collocated initial state.
+
+        See :func:`octrans.verify.propagate`.  A loaded solution needs ``problem=``.
+        """
+        from .verify import propagate
+
+        return propagate(self, problem=problem, rtol=rtol, atol=atol, method=method)
+
+    # -- persistence ---------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the solution to an ``.npz`` file (arrays bit-exact, JSON metadata)."""
+        from .io import save
+
+        save(self, path)
+
+    def summary(self) -> str:
+        s = self.stats
+        lines = [
+            f"problem        {self.problem_name}",
+            f"status         {self.status}  ({'success' if self.success else 'FAILED'})",
+            f"objective      {self.objective:.12g}",
+            f"final time     {self.tf:.12g}",
+            f"transcription  {self.metadata.get('transcription_config', self.transcription)}",
+            f"solver         {s.get('solver', '?')}, {s.get('iterations', '?')} iterations",
+            f"NLP size       {s.get('variables', '?')} variables, {s.get('constraints', '?')} constraints "
+            f"({s.get('equality_constraints', '?')} equalities)",
+            f"wall time      {s.get('wall_time', float('nan')):.3f} s (transcribe {s.get('transcribe_time', 0):.3f}, "
+            f"solve {s.get('solve_time', 0):.3f}, of which evaluations {s.get('function_evaluation_time', 0):.3f})",
+            f"H spread       {self.hamiltonian_spread:.3e}",
+        ]
+        if not self.success:
+            lines.append(f"message        {self.message}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"Solution({self.problem_name!r}, status={self.status.value!r}, objective={self.objective:.10g}, "
+                f"tf={self.tf:.10g}, transcription={self.transcription!r}, nodes={self.t.size})")

@@ -1,0 +1,107 @@
+"""IPOPT through ``casadi.nlpsol`` (Wächter & Biegler 2006)."""
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import UnknownNameError
+from ..nlp import NLP
+from ..status import ADVICE, Status
+from .base import NLPResult, NLPSolver
+
+STATUS_MAP = {
+    "Solve_Succeeded": Status.OPTIMAL,
+    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
+    "Feasible_Point_Found": Status.OPTIMAL_INACCURATE,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Restoration_Failed": Status.NUMERICAL_ERROR,
+    "Search_Direction_Becomes_Too_Small": Status.NUMERICAL_ERROR,
+    "Diverging_Iterates": Status.UNBOUNDED,
+    "Maximum_Iterations_Exceeded": Status.MAX_ITERATIONS,
+    "Maximum_CpuTime_Exceeded": Status.TIME_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.TIME_LIMIT,
+    "User_Requested_Stop": Status.INTERRUPTED,
+    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
+    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
+    "Not_Enough_Degrees_Of_Freedom": Status.INVALID_INPUT,
+    "Invalid_Problem_Definition": Status.INVALID_INPUT,
+    "Invalid_Option": Status.INVALID_INPUT,
+    "Insufficient_Memory": Status.NUMERICAL_ERROR,
+    "Internal_Error": Status.NUMERICAL_ERROR,
+    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
+    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
+}
+
+_EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
+
+
+class Ipopt(NLPSolver):
+    """IPOPT (interior point, exact Hessian from CasADi).
+
+    Options: ``verbose`` (print IPOPT's line per iteration), ``tol``, ``max_iter``, any other
+    IPOPT option by its IPOPT name (checked by IPOPT: an unknown one is an error), and
+    ``casadi`` (a dict passed to ``nlpsol`` itself).
+    """
+
+    name = "ipopt"
+    options: dict[str, Any] = {"verbose": False, "tol": 1e-8, "max_iter": 3000, "casadi": {}}
+    STATUS_MAP = STATUS_MAP
+
+    def __init__(self, **options: Any):
+        # IPOPT options are validated by IPOPT when the solver is built (see solve()).
+        self.settings = {**self.options, **options}
+
+    def _nlpsol_options(self) -> dict:
+        s = dict(self.settings)
+        verbose = bool(s.pop("verbose"))
+        extra = dict(s.pop("casadi") or {})
+        ipopt = {k: v for k, v in s.items()}
+        ipopt.setdefault("print_level", 5 if verbose else 0)
+        ipopt.setdefault("sb", "yes")
+        return {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra}
+
+    def solve(self, nlp: NLP) -> NLPResult:
+        t_build = time.perf_counter()
+        try:
+            solver = ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g},
+                               self._nlpsol_options())
+        except RuntimeError as exc:
+            msg = str(exc)
+            if "No such IPOPT option" in msg:
+                bad = msg.rsplit(":", 1)[-1].strip()
+                raise UnknownNameError("option for solver 'ipopt'", bad,
+                                       ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"]) from None
+            if "Invalid option" in msg or "Unknown option" in msg or "not recognized" in msg:
+                raise UnknownNameError("option for solver 'ipopt'", msg.splitlines()[-1][:200],
+                                       ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"]) from None
+            raise
+        t_setup = time.perf_counter() - t_build
+        t0 = time.perf_counter()
+        out = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg)
+        wall = time.perf_counter() - t0
+        st = solver.stats()
+        native = str(st.get("return_status", "unknown"))
+        status = self.map_status(native)
+        t_eval = sum(float(st.get(f"t_wall_{k}", 0.0)) for k in _EVAL_KEYS)
+        its = st.get("iterations", {}) or {}
+        history = {k: list(map(float, its.get(k, []))) for k in ("obj", "inf_pr", "inf_du", "alpha_pr", "regularization_size") if k in its}
+        z = np.asarray(out["x"]).ravel()
+        f = float(out["f"])
+        msg = f"IPOPT: {native}; {ADVICE[status]}"
+        if not np.all(np.isfinite(z)) or not np.isfinite(f):
+            status, msg = Status.NUMERICAL_ERROR, f"IPOPT: {native}, non-finite result; {ADVICE[Status.NUMERICAL_ERROR]}"
+        return NLPResult(
+            z=z, f=f, g=np.asarray(out["g"]).ravel(),
+            lam_g=np.asarray(out["lam_g"]).ravel(), lam_x=np.asarray(out["lam_x"]).ravel(),
+            status=status, message=msg, iterations=int(st.get("iter_count", 0)), native_status=native,
+            stats={
+                "solver_setup_time": t_setup,
+                "solve_time": wall,
+                "function_evaluation_time": t_eval,
+                "solver_internal_time": max(wall - t_eval, 0.0),
+                "history": history,
+            },
+        )

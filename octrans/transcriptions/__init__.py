@@ -1,0 +1,6 @@
+"""Transcription schemes: trapezoidal, Hermite–Simpson (compressed, separated)."""
+from .base import Transcription
+from .hermite_simpson import HermiteSimpson, HermiteSimpsonSeparated
+from .trapezoidal import Trapezoidal
+
+__all__ = ["Transcription", "Trapezoidal", "HermiteSimpson", "HermiteSimpsonSeparated"]

@@ -1,0 +1,58 @@
+"""The transcription interface.
+
+A transcription turns a canonical :class:`~octrans.problem.OCP` into an :class:`~octrans.nlp.NLP`
+and maps a solver's result back to a :class:`~octrans.solution.Solution`.  It knows nothing
+about solvers.
+
+To implement a new scheme (cf. scipy.integrate's ``OdeSolver``):
+
+1. Subclass :class:`Transcription` and set the class data ``name`` (the registry name),
+   ``order`` (the state accuracy order on smooth problems; ``None`` for spectral) and
+   ``mesh_arguments`` (the keywords of ``oc.solve`` it takes, e.g. ``("nodes",)``).
+2. Implement ``__init__`` taking those keywords, validated with clear errors.
+3. Implement :meth:`transcribe` (OCP, optional warm-start Solution -> NLP). Build it vectorised:
+   a per-node or per-interval CasADi function applied with ``Function.map``.
+4. Implement :meth:`reconstruct` (OCP, NLP, NLPResult -> Solution), including costates from
+   the multipliers and the Hamiltonian.
+5. Implement the classmethod :meth:`dense_output` (the data saved in a Solution, times ->
+   states and controls), consistent with the scheme.
+6. Register it: an entry point in the group ``octrans.transcriptions``, and check it with
+   ``octrans.testing.check_transcription(MyScheme)``.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..nlp import NLP
+    from ..problem import OCP
+    from ..solution import Solution
+    from ..solvers.base import NLPResult
+
+
+class Transcription(ABC):
+    """Base class of the transcription schemes."""
+
+    name: ClassVar[str] = ""
+    order: ClassVar[int | None] = None
+    mesh_arguments: ClassVar[tuple[str, ...]] = ("nodes",)
+    description: ClassVar[str] = ""
+
+    @abstractmethod
+    def transcribe(self, ocp: "OCP", guess: "Solution | None" = None) -> "NLP":
+        """The NLP of ``ocp`` on this scheme's mesh, with an initial guess."""
+
+    @abstractmethod
+    def reconstruct(self, ocp: "OCP", nlp: "NLP", result: "NLPResult") -> "Solution":
+        """The Solution (user units, costates, Hamiltonian) of a solver's result."""
+
+    @classmethod
+    @abstractmethod
+    def dense_output(cls, data: dict[str, np.ndarray], t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States ``(nx, len(t))`` and controls ``(nu, len(t))`` at any times in the horizon."""
+
+    def describe(self) -> str:
+        return self.name

@@ -1,0 +1,76 @@
+"""Hermite–Simpson collocation, compressed and separated.
+
+Betts, *Practical Methods for Optimal Control*, 2nd ed., Secs. 4.6 and 4.7; Hargraves & Paris
+(1987).  Both are the three-stage Lobatto IIIA method: states O(h^4).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..problem import OCP
+from .local import LocalCollocation, hermite_cubic, interval_index, linear
+
+
+class HermiteSimpson(LocalCollocation):
+    """Compressed Hermite–Simpson, the seed paper's form.
+
+    Controls at the nodes; the midpoint control is the average of its neighbours and the
+    midpoint state is the Hermite interpolant
+    ``x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1})``; the defect is Simpson's rule
+    ``x_{k+1} - x_k - h/6 (f_k + 4 f_m + f_{k+1})``.  N nodes and n states give (N-1) n
+    defects and N (n + m) variables.  Dense output: cubic Hermite states, linear controls.
+    """
+
+    name = "hermite-simpson"
+    order = 4
+    description = "compressed Hermite-Simpson (midpoint control = average of the node controls)"
+
+    def interval_function(self, ocp: OCP) -> ca.Function:
+        xl, ul, xr, ur, _, p, tl, h = self._symbols(ocp, False)
+        fl, fr = ocp.f(xl, ul, p, tl), ocp.f(xr, ur, p, tl + h)
+        xm = (xl + xr) / 2 + h / 8 * (fl - fr)
+        um = (ul + ur) / 2
+        fm = ocp.f(xm, um, p, tl + h / 2)
+        G = xr - xl - h / 6 * (fl + 4 * fm + fr)
+        Q = h / 6 * (ocp.L(xl, ul, p, tl) + 4 * ocp.L(xm, um, p, tl + h / 2) + ocp.L(xr, ur, p, tl + h))
+        return ca.Function("hermite_simpson_interval", [xl, ul, xr, ur, p, tl, h], [G, Q],
+                           ["xl", "ul", "xr", "ur", "p", "tl", "h"], ["G", "Q"])
+
+    @classmethod
+    def dense_output(cls, data, t):
+        t = np.asarray(t, dtype=float)
+        return hermite_cubic(data, t), linear(data["t"], data["u"], t)
+
+
+class HermiteSimpsonSeparated(LocalCollocation):
+    """Separated Hermite–Simpson: midpoint states and controls are NLP variables.
+
+    Rows per interval: the Hermite interpolation condition
+    ``x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0`` and Simpson's defect.
+    Dense output: cubic Hermite states, controls quadratic through ``u_k, u_m, u_{k+1}``.
+    """
+
+    name = "hermite-simpson-separated"
+    order = 4
+    midpoint_variables = True
+    defect_blocks = 2
+    description = "separated Hermite-Simpson (midpoint states and controls are variables)"
+
+    def interval_function(self, ocp: OCP) -> ca.Function:
+        xl, ul, xr, ur, (xm, um), p, tl, h = self._symbols(ocp, True)
+        fl, fr = ocp.f(xl, ul, p, tl), ocp.f(xr, ur, p, tl + h)
+        fm = ocp.f(xm, um, p, tl + h / 2)
+        G = ca.vertcat(xm - (xl + xr) / 2 - h / 8 * (fl - fr), xr - xl - h / 6 * (fl + 4 * fm + fr))
+        Q = h / 6 * (ocp.L(xl, ul, p, tl) + 4 * ocp.L(xm, um, p, tl + h / 2) + ocp.L(xr, ur, p, tl + h))
+        return ca.Function("hermite_simpson_separated_interval", [xl, ul, xr, ur, xm, um, p, tl, h], [G, Q],
+                           ["xl", "ul", "xr", "ur", "xm", "um", "p", "tl", "h"], ["G", "Q"])
+
+    @classmethod
+    def dense_output(cls, data, t):
+        t = np.asarray(t, dtype=float)
+        T, U, Um = data["t"], data["u"], data["um"]
+        k = interval_index(T, t)
+        s = (t - T[k]) / (T[k + 1] - T[k])
+        u = U[:, k] * (2 * s - 1) * (s - 1) + Um[:, k] * 4 * s * (1 - s) + U[:, k + 1] * s * (2 * s - 1)
+        return hermite_cubic(data, t), u

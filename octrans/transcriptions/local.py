@@ -1,0 +1,306 @@
+"""Machinery shared by the local (mesh-based) collocation schemes.
+
+A local scheme is defined by one CasADi function per mesh interval,
+
+    ``interval(x_l, u_l, x_r, u_r, [x_m, u_m], p, t_l, h) -> (G, Q)``
+
+whose rows ``G`` must vanish (the defects) and whose ``Q`` is the interval's quadrature of the
+integrands.  It is applied to every interval at once with ``Function.map``.
+
+Costates come from the multipliers ``mu_k`` of ``G_k`` by splitting the KKT stationarity at each
+node into the contributions of its two intervals: with ``l_k = mu_k' G_k + phi_q' Q_k``,
+
+    ``lambda_k^+ = dl_k/dx_l``,   ``lambda_k^- = -dl_{k-1}/dx_r``,
+
+which are equal at interior nodes up to the node's own terms (path constraints, active bounds)
+and give the transversality conditions at the ends.  For the trapezoidal rule this is the
+staggered adjoint of Hager (2000, Numer. Math. 87) and is O(h^2); for Hermite–Simpson
+(Lobatto IIIA, adjoint Lobatto IIIB) it is measured to be O(h^4) at the nodes in
+``tests/test_orders.py``.  The Hamiltonian is ``H = phi_q' L + lambda' f``.
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ..errors import DefinitionError, DefinitionTypeError
+from ..nlp import NLP, Layout
+from ..problem import OCP
+from .base import Transcription
+
+
+def _check_nodes(nodes, name: str) -> int:
+    if nodes is None:
+        raise DefinitionError(f"transcription {name!r} needs nodes= (an integer >= 2)")
+    if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)):
+        raise DefinitionTypeError(f"nodes must be an integer >= 2, got {nodes!r}")
+    if nodes < 2:
+        raise DefinitionError(f"nodes must be >= 2, got {nodes}")
+    return int(nodes)
+
+
+def _check_mesh(mesh, nodes: int | None) -> np.ndarray:
+    tau = np.asarray(mesh, dtype=float).ravel()
+    if tau.size < 2 or not np.all(np.isfinite(tau)):
+        raise DefinitionError("mesh must be at least two finite normalised times")
+    if not np.all(np.diff(tau) > 0):
+        raise DefinitionError("mesh must be strictly increasing")
+    if nodes is not None and nodes != tau.size:
+        raise DefinitionError(f"nodes={nodes} disagrees with the mesh of {tau.size} points")
+    return (tau - tau[0]) / (tau[-1] - tau[0])
+
+
+class LocalCollocation(Transcription):
+    """Base of the local schemes: uniform (or user) mesh of ``nodes`` points on [t0, tf]."""
+
+    mesh_arguments: ClassVar[tuple[str, ...]] = ("nodes", "mesh")
+    #: whether interval midpoint states and controls are NLP variables
+    midpoint_variables: ClassVar[bool] = False
+    #: defect rows per interval, in units of the states: "x" (one block) or "xx" (two blocks)
+    defect_blocks: ClassVar[int] = 1
+
+    def __init__(self, nodes: int | None = None, mesh=None):
+        if mesh is not None:
+            self.tau = _check_mesh(mesh, nodes)
+            self.nodes = self.tau.size
+        else:
+            self.nodes = _check_nodes(nodes, self.name)
+            self.tau = np.linspace(0.0, 1.0, self.nodes)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(nodes={self.nodes})"
+
+    def describe(self) -> str:
+        return f"{self.name}, {self.nodes} nodes"
+
+    # -- scheme definition --------------------------------------------------------
+    def interval_function(self, ocp: OCP) -> ca.Function:
+        """The per-interval defect and quadrature function (see the module docstring)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _symbols(ocp: OCP, midpoint: bool):
+        xl, xr = ca.SX.sym("xl", ocp.nx), ca.SX.sym("xr", ocp.nx)
+        ul, ur = ca.SX.sym("ul", ocp.nu), ca.SX.sym("ur", ocp.nu)
+        p, tl, h = ca.SX.sym("p", ocp.np), ca.SX.sym("tl"), ca.SX.sym("h")
+        mid = [ca.SX.sym("xm", ocp.nx), ca.SX.sym("um", ocp.nu)] if midpoint else []
+        return xl, ul, xr, ur, mid, p, tl, h
+
+    # -- NLP ------------------------------------------------------------------------
+    def transcribe(self, ocp: OCP, guess=None) -> NLP:
+        N, tau = self.nodes, self.tau
+        nx, nu, npar = ocp.nx, ocp.nu, ocp.np
+        ts = ocp.t_scale
+        sw = np.concatenate([ocp.x_scale, ocp.u_scale])[:, None]
+
+        V = Layout()
+        V.add("nodes", (nx + nu, N), sw)
+        if self.midpoint_variables:
+            V.add("mid", (nx + nu, N - 1), sw)
+        V.add("p", (npar, 1), ocp.p_scale[:, None])
+        if not ocp.t0.fixed:
+            V.add("t0", (1, 1), ts)
+        if not ocp.tf.fixed:
+            V.add("tf", (1, 1), ts)
+
+        z = ca.MX.sym("z", V.size)
+        W = V.symbolic(z, "nodes")
+        X, U = W[:nx, :], W[nx:, :]
+        P = V.symbolic(z, "p")
+        t0 = V.symbolic(z, "t0") if "t0" in V else ca.MX(ocp.t0.guess)
+        tf = V.symbolic(z, "tf") if "tf" in V else ca.MX(ocp.tf.guess)
+        T = t0 + (tf - t0) * ca.DM(tau).T
+        H = (tf - t0) * ca.DM(np.diff(tau)).T
+
+        F = self.interval_function(ocp)
+        mid = []
+        if self.midpoint_variables:
+            M = V.symbolic(z, "mid")
+            mid = [M[:nx, :], M[nx:, :]]
+        G, Q = F.map(N - 1)(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid,
+                            ca.repmat(P, 1, N - 1), T[:, :-1], H)
+        q = ca.sum2(Q) if ocp.nq else ca.MX(0, 1)
+
+        C = Layout()
+        g_parts, lb_parts, ub_parts = [], [], []
+
+        def add(name, expr, lo, hi, scale):
+            shape = (int(expr.size1()), int(expr.size2()))
+            blk = C.add(name, shape, scale)
+            g_parts.append(ca.reshape(expr / ca.DM(blk.scale), -1, 1))
+            lb_parts.append((np.broadcast_to(lo, shape) / blk.scale).ravel(order="F"))
+            ub_parts.append((np.broadcast_to(hi, shape) / blk.scale).ravel(order="F"))
+
+        s_def = np.tile(ocp.x_scale, self.defect_blocks)[:, None]
+        add("defects", G, 0.0, 0.0, s_def)
+        if ocp.c.size1_out(0):
+            Cn = ocp.c.map(N)(X, U, ca.repmat(P, 1, N), T)
+            add("path", Cn, ocp.c_bounds[0][:, None], ocp.c_bounds[1][:, None], 1.0)
+        x0, xf = X[:, 0], X[:, -1]
+        for which, xe, (lo, hi) in (("initial", x0, ocp.x0_bounds), ("final", xf, ocp.xf_bounds)):
+            fixed = np.flatnonzero(lo == hi)
+            if fixed.size:
+                rows = ca.vertcat(*[xe[int(i)] for i in fixed])
+                add(which, rows, lo[fixed][:, None], hi[fixed][:, None], ocp.x_scale[fixed][:, None])
+        if ocp.b.size1_out(0):
+            add("events", ocp.b(x0, xf, t0, tf, P, q), ocp.b_bounds[0][:, None], ocp.b_bounds[1][:, None], 1.0)
+        g = ca.vertcat(*g_parts)
+        lbg, ubg = np.concatenate(lb_parts), np.concatenate(ub_parts)
+        J = ocp.J(x0, xf, t0, tf, P, q)
+
+        # variable bounds (user units, packed and scaled by the layout)
+        xlo, xhi = ocp.x_bounds
+        ulo, uhi = ocp.u_bounds
+        lo_nodes = np.repeat(np.concatenate([xlo, ulo])[:, None], N, axis=1)
+        hi_nodes = np.repeat(np.concatenate([xhi, uhi])[:, None], N, axis=1)
+        for col, (elo, ehi) in ((0, ocp.x0_bounds), (-1, ocp.xf_bounds)):
+            ranged = elo < ehi  # ranges become bounds, fixed values are constraint rows
+            lo_nodes[:nx, col] = np.where(ranged, np.maximum(lo_nodes[:nx, col], elo), lo_nodes[:nx, col])
+            hi_nodes[:nx, col] = np.where(ranged, np.minimum(hi_nodes[:nx, col], ehi), hi_nodes[:nx, col])
+        lower = {"nodes": lo_nodes, "p": ocp.p_bounds[0][:, None]}
+        upper = {"nodes": hi_nodes, "p": ocp.p_bounds[1][:, None]}
+        if self.midpoint_variables:
+            lower["mid"] = np.repeat(np.concatenate([xlo, ulo])[:, None], N - 1, axis=1)
+            upper["mid"] = np.repeat(np.concatenate([xhi, uhi])[:, None], N - 1, axis=1)
+        for name, spec in (("t0", ocp.t0), ("tf", ocp.tf)):
+            if name in V:
+                lower[name], upper[name] = spec.bounds[0], spec.bounds[1]
+        lbz, ubz = V.pack(lower), V.pack(upper)
+
+        z0 = V.pack(self._guess(ocp, guess))
+        z0 = np.clip(z0, lbz, ubz)
+        info = {
+            "transcription": self.name,
+            "nodes": N,
+            "tau": tau,
+            "ocp": ocp,
+            "interval_function": F,
+            "equality_constraints": int(np.sum(lbg == ubg)),
+        }
+        return NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, C, info)
+
+    def _guess(self, ocp: OCP, guess) -> dict[str, np.ndarray]:
+        tau = self.tau
+        tau_mid = 0.5 * (tau[:-1] + tau[1:])
+        if guess is not None:  # a Solution on any mesh: interpolate its trajectories
+            t0g, tfg = float(guess.t0), float(guess.tf)
+            vals = guess.interpolate(t0g + tau * (tfg - t0g))
+            X = np.vstack([vals[n] for n in ocp.state_names])
+            U = np.vstack([vals[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau.size))
+            vm = guess.interpolate(t0g + tau_mid * (tfg - t0g))
+            Xm = np.vstack([vm[n] for n in ocp.state_names])
+            Um = np.vstack([vm[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau_mid.size))
+            P = np.array([guess.parameters[n] for n in ocp.parameter_names], dtype=float)
+        else:
+            t0g, tfg = ocp.t0.guess, ocp.tf.guess
+            X, U = ocp.guess(tau)
+            Xm, Um = ocp.guess(tau_mid)
+            P = ocp.p_guess
+        out = {"nodes": np.vstack([X, U]), "p": P[:, None], "t0": t0g, "tf": tfg}
+        if self.midpoint_variables:
+            out["mid"] = np.vstack([Xm, Um])
+        return out
+
+    # -- solution -------------------------------------------------------------------
+    def reconstruct(self, ocp: OCP, nlp: NLP, result):
+        from ..solution import Solution
+
+        V, C = nlp.variables, nlp.constraints
+        N, tau = self.nodes, self.tau
+        nx = ocp.nx
+        z = np.asarray(result.z, dtype=float)
+        W = V.unpack(z, "nodes")
+        X, U = W[:nx, :], W[nx:, :]
+        P = V.unpack(z, "p")[:, 0]
+        t0 = float(V.unpack(z, "t0")[0, 0]) if "t0" in V else ocp.t0.guess
+        tf = float(V.unpack(z, "tf")[0, 0]) if "tf" in V else ocp.tf.guess
+        T = t0 + (tf - t0) * tau
+        H = np.diff(T)
+        F = nlp.info["interval_function"]
+        mid = []
+        if self.midpoint_variables:
+            M = V.unpack(z, "mid")
+            mid = [M[:nx, :], M[nx:, :]]
+        args = [X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid, np.repeat(P[:, None], N - 1, axis=1), T[None, :-1], H[None, :]]
+        _, Qk = F.map(N - 1)(*args)
+        q = np.asarray(ca.sum2(Qk)).ravel() if ocp.nq else np.zeros(0)
+
+        def multipliers(name):
+            if name not in C or result.lam_g is None:
+                return None
+            b = C[name]
+            return C.unpack(result.lam_g, name, unscale=False) / b.scale
+
+        mu = multipliers("defects")
+        beta = multipliers("events")
+        beta = beta[:, 0] if beta is not None else np.zeros(0)
+        phi_q = self._phi_q(ocp, X[:, 0], X[:, -1], t0, tf, P, q, beta)
+
+        f_nodes = np.asarray(ocp.f.map(N)(X, U, np.repeat(P[:, None], N, axis=1), T[None, :]))
+        costates = hamiltonian = None
+        if mu is not None:
+            dl = self._lagrangian_jacobians(F, ocp)
+            lam_plus, lam_minus = dl.map(N - 1)(*args, mu, np.repeat(phi_q[:, None], N - 1, axis=1))
+            lam_plus, lam_minus = np.asarray(lam_plus), -np.asarray(lam_minus)
+            lam = np.empty((nx, N))
+            lam[:, 0] = lam_plus[:, 0]
+            lam[:, -1] = lam_minus[:, -1]
+            lam[:, 1:-1] = 0.5 * (lam_plus[:, 1:] + lam_minus[:, :-1])
+            costates = lam
+            L_nodes = np.asarray(ocp.L.map(N)(X, U, np.repeat(P[:, None], N, axis=1), T[None, :])) if ocp.nq else np.zeros((0, N))
+            hamiltonian = phi_q @ L_nodes + np.sum(lam * f_nodes, axis=0)
+
+        dense = {"t": T, "x": X, "u": U, "xdot": f_nodes}
+        if self.midpoint_variables:
+            dense["xm"], dense["um"] = mid
+        return Solution.from_parts(
+            ocp=ocp, transcription=self, result=result, t=T, X=X, U=U, P=P,
+            costates=costates, hamiltonian=hamiltonian, dense=dense, nlp=nlp,
+        )
+
+    @staticmethod
+    def _phi_q(ocp: OCP, x0, xf, t0, tf, P, q, beta) -> np.ndarray:
+        """d(J + beta' b)/dq: the weight of each integral in the Lagrangian."""
+        if ocp.nq == 0:
+            return np.zeros(0)
+        args = [ca.SX.sym("x0", ocp.nx), ca.SX.sym("xf", ocp.nx), ca.SX.sym("t0"), ca.SX.sym("tf"),
+                ca.SX.sym("p", ocp.np), ca.SX.sym("q", ocp.nq)]
+        bsym = ca.SX.sym("beta", ocp.b.size1_out(0))
+        expr = ocp.J(*args) + (ca.dot(bsym, ocp.b(*args)) if ocp.b.size1_out(0) else 0)
+        fn = ca.Function("phi_q", args + [bsym], [ca.gradient(expr, args[5])])
+        return np.asarray(fn(x0, xf, t0, tf, P, q, beta)).ravel()
+
+    @staticmethod
+    def _lagrangian_jacobians(F: ca.Function, ocp: OCP) -> ca.Function:
+        """(dl/dx_l, dl/dx_r) of ``l = mu' G + phi' Q`` for one interval."""
+        ins = [ca.SX.sym(F.name_in(i), F.sparsity_in(i)) for i in range(F.n_in())]
+        G, Q = F(*ins)
+        mu = ca.SX.sym("mu", G.size1())
+        phi = ca.SX.sym("phi", ocp.nq)
+        lag = ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)
+        return ca.Function("dl", ins + [mu, phi], [ca.gradient(lag, ins[0]), ca.gradient(lag, ins[2])])
+
+
+def interval_index(t_nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Index k of the mesh interval [t_k, t_k+1] containing each time (clamped to the ends)."""
+    return np.clip(np.searchsorted(t_nodes, t, side="right") - 1, 0, t_nodes.size - 2)
+
+
+def hermite_cubic(data: dict, t: np.ndarray) -> np.ndarray:
+    """Cubic Hermite interpolation of the states from values and derivatives at the nodes."""
+    T, X, F = data["t"], data["x"], data["xdot"]
+    k = interval_index(T, t)
+    h = T[k + 1] - T[k]
+    s = (t - T[k]) / h
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * X[:, k] + h10 * h * F[:, k] + h01 * X[:, k + 1] + h11 * h * F[:, k + 1]
+
+
+def linear(T: np.ndarray, Y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Piecewise-linear interpolation of the rows of ``Y`` given at the nodes ``T``."""
+    k = interval_index(T, t)
+    s = (t - T[k]) / (T[k + 1] - T[k])
+    return Y[:, k] * (1 - s) + Y[:, k + 1] * s

@@ -1,0 +1,38 @@
+"""The trapezoidal rule (Betts, *Practical Methods for Optimal Control*, 2nd ed., Sec. 4.5)."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..problem import OCP
+from .local import LocalCollocation, interval_index, linear
+
+
+class Trapezoidal(LocalCollocation):
+    """``x_{k+1} = x_k + h/2 (f_k + f_{k+1})``; states O(h^2), costates O(h^2).
+
+    Dense output: controls linear between nodes, states the quadratic whose derivative is
+    the linear interpolant of ``f`` (the scheme's own integral).
+    """
+
+    name = "trapezoidal"
+    order = 2
+    description = "trapezoidal collocation, controls and states at the nodes"
+
+    def interval_function(self, ocp: OCP) -> ca.Function:
+        xl, ul, xr, ur, _, p, tl, h = self._symbols(ocp, False)
+        fl, fr = ocp.f(xl, ul, p, tl), ocp.f(xr, ur, p, tl + h)
+        G = xr - xl - h / 2 * (fl + fr)
+        Q = h / 2 * (ocp.L(xl, ul, p, tl) + ocp.L(xr, ur, p, tl + h))
+        return ca.Function("trapezoidal_interval", [xl, ul, xr, ur, p, tl, h], [G, Q],
+                           ["xl", "ul", "xr", "ur", "p", "tl", "h"], ["G", "Q"])
+
+    @classmethod
+    def dense_output(cls, data, t):
+        T, X, U, F = data["t"], data["x"], data["u"], data["xdot"]
+        t = np.asarray(t, dtype=float)
+        k = interval_index(T, t)
+        h = T[k + 1] - T[k]
+        s = t - T[k]
+        x = X[:, k] + F[:, k] * s + (F[:, k + 1] - F[:, k]) * s**2 / (2 * h)
+        return x, linear(T, U, t)
