@@ -460,11 +460,11 @@ def barycentric_weights(x: npt.ArrayLike) -> np.ndarray:
     The products are formed with the binary exponent split off after every
     factor (``numpy.frexp``), i.e. as a mantissa in ``[1/2, 1)`` times a power of
     two -- the scaled form of the log-sum ``sum_k log|x_j - x_k|`` without its
-    rounding error -- and the common power of two is removed before the weights are
-    assembled with ``numpy.ldexp``.  So nothing overflows or underflows for hundreds
-    or thousands of nodes (the plain products behave like ``(L/4)^n`` on an
-    interval of length ``L``, e.g. ``2^-n`` on ``[-1, 1]`` [BT04]_), and each weight carries only the ``O(n eps)``
-    rounding error of an ``n``-factor product.
+    rounding error -- and the common power of two is removed before the weights
+    are assembled with ``numpy.ldexp``.  So nothing overflows or underflows for
+    hundreds or thousands of nodes (the plain products behave like ``(L/4)^n`` on
+    an interval of length ``L``, e.g. ``2^-n`` on ``[-1, 1]`` [BT04]_), and each
+    weight carries only the ``O(n eps)`` rounding error of an ``n``-factor product.
     """
     x = _check_points(x, "x", distinct=True)
     n = x.size
@@ -607,40 +607,49 @@ def differentiation_matrix_rect(
 
     Notes
     -----
-    For a point ``y`` that is not a support point the barycentric derivative
-    formula ([SW86]_; [BT04]_ sec. 9)
-    ``p'(y) = sum_j c_j (p(y) - f_j) / sum_j bw_j / (y - x_j)``,
-    ``c_j = bw_j / (y - x_j)^2``, is used, with ``p(y)`` itself written with the
-    barycentric interpolation row.  When ``y`` coincides with a support point
-    (to within a few units in the last place, where that formula would cancel
-    catastrophically) the corresponding row of the square matrix
-    :func:`differentiation_matrix` is used instead.
+    With ``L_j`` the Lagrange basis of the support points,
+    ``D[i, j] = L_j'(y_i) = L_j(y_i) * sum_{k != j} 1 / (y_i - x_k)``
+    (differentiate ``L_j(y) = bw_j prod_{k != j} (y - x_k)``; cf. [BT04]_ sec. 9,
+    [SW86]_).  ``L_j(y_i)`` is taken from the barycentric formula of the second
+    kind, which is accurate even very close to a support point, and the sums are
+    formed with the term of the support point nearest to ``y_i`` added last and
+    never subtracted, so there is no cancellation when ``y_i`` is within a few ulps
+    of a support point (the usual barycentric derivative formula
+    ``sum_j c_j (p(y) - f_j) / sum_j bw_j / (y - x_j)`` loses ``~ eps / |y - x_m|``
+    there).  Where ``y_i`` coincides exactly with a support point ``x_m`` the row
+    ``m`` of the square matrix :func:`differentiation_matrix` is used.
     """
     xs = _check_points(x_support, "x_support", distinct=True)
     yc = _check_points(x_colloc, "x_colloc", distinct=False)
     bw = _check_bw(bw, xs)
     n, m = xs.size, yc.size
-    out = np.empty((m, n))
+    out = np.zeros((m, n))
     if n == 1:
-        out.fill(0.0)
         return out
 
     diff = yc[:, None] - xs[None, :]
-    tol = 4.0 * _EPS * np.maximum(1.0, np.abs(xs))[None, :]
-    near = np.abs(diff) <= tol
-    coincide = near.any(axis=1)
-
-    if coincide.any():
-        dsq = differentiation_matrix(xs, bw)
-        idx = np.argmax(near[coincide], axis=1)
-        out[coincide] = dsq[idx]
-
+    coincide = np.any(diff == 0.0, axis=1)
     free = ~coincide
     if free.any():
         df = diff[free]
-        c1 = bw[None, :] / df  # bw_j / (y - x_j)
-        s = c1.sum(axis=1, keepdims=True)
-        interp = c1 / s  # barycentric interpolation rows, p(y) = interp @ f
-        c2 = c1 / df  # bw_j / (y - x_j)^2
-        out[free] = (interp * c2.sum(axis=1, keepdims=True) - c2) / s
+        rows = np.arange(df.shape[0])
+        nearest = np.argmin(np.abs(df), axis=1)
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            inv = 1.0 / df  # 1 / (y_i - x_k)
+            c1 = bw[None, :] * inv
+            lagrange = c1 / c1.sum(axis=1, keepdims=True)  # L_j(y_i)
+            inv_near = inv[rows, nearest]
+            inv[rows, nearest] = 0.0
+            sum_far = inv.sum(axis=1)  # sum over k != nearest
+            # sum_{k != j} = (sum_far - inv_j) + inv_nearest for j != nearest,
+            # and sum_far for j == nearest.
+            sigma = (sum_far[:, None] - inv) + inv_near[:, None]
+            sigma[rows, nearest] = sum_far
+            out[free] = lagrange * sigma
+    # exact hits, and (pathologically) y within ~1e-300 of a node, where the
+    # reciprocals overflow: use the square matrix row of the nearest node
+    fallback = coincide | ~np.all(np.isfinite(out), axis=1)
+    if fallback.any():
+        dsq = differentiation_matrix(xs, bw)
+        out[fallback] = dsq[np.argmin(np.abs(diff[fallback]), axis=1)]
     return out

@@ -284,7 +284,7 @@ def perturbing_acceleration(I, theta, phi, B, params: TetherParameters):
     return f_r, f_theta, f_h
 
 
-def electrodynamic_torques(I, theta, phi, B, params: TetherParameters):
+def electrodynamic_torques(I, theta, phi, B, params: TetherParameters, q_phi_sign: float = 1.0):
     """Generalised electrodynamic torques on the libration angles, Eqs. 13-14.
 
     Implemented exactly as printed in the paper:
@@ -304,6 +304,8 @@ def electrodynamic_torques(I, theta, phi, B, params: TetherParameters):
     B : tuple
         ``(Bx, By, Bz)`` [T].
     params : TetherParameters
+    q_phi_sign : float
+        ``+1`` (default) for Eq. 14 as printed, ``-1`` for the sign virtual work gives.
 
     Returns
     -------
@@ -322,7 +324,7 @@ def electrodynamic_torques(I, theta, phi, B, params: TetherParameters):
     st, ct = o.sin(theta), o.cos(theta)
     sp, cp = o.sin(phi), o.cos(phi)
     Q_theta = k * cp * (sp * (Bx * ct + By * st) - Bz * cp)
-    Q_phi = -k * (By * ct - Bx * st)
+    Q_phi = -q_phi_sign * k * (By * ct - Bx * st)
     return Q_theta, Q_phi
 
 
@@ -464,7 +466,7 @@ def _state_length(state):
 
 
 def tether_rates(state, I, params: TetherParameters, librations: bool,
-                 field_radius: str = "orbit"):
+                 field_radius: str = "orbit", q_phi_sign: float = 1.0):
     """Right-hand side of the EDT orbit-transfer dynamics in nondimensional time.
 
     The independent variable is ``tau = n0 t`` with ``n0 = sqrt(mu/a0^3)``
@@ -531,7 +533,7 @@ def tether_rates(state, I, params: TetherParameters, librations: bool,
     if not librations:
         return rates
 
-    Q_theta, Q_phi = electrodynamic_torques(I, theta, phi, B, params)
+    Q_theta, Q_phi = electrodynamic_torques(I, theta, phi, B, params, q_phi_sign)
     dnu_kepler = h / r**2
     ddtheta, ddphi = libration_accelerations(
         theta, phi, theta_p * n0, phi_p * n0, e, nu, dnu_kepler, Q_theta, Q_phi, params)

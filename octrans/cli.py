@@ -1,0 +1,102 @@
+"""The ``octrans`` command line: ``list``, ``solve``, ``reproduce``, ``compare``."""
+from __future__ import annotations
+
+import argparse
+import ast
+import sys
+from pathlib import Path
+
+from . import api
+from .errors import OctransError
+
+
+def _param(text: str) -> tuple[str, object]:
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"--param takes NAME=VALUE, got {text!r}")
+    key, value = text.split("=", 1)
+    try:
+        return key, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return key, value
+
+
+def cmd_list(args) -> int:
+    for title, names in (("transcriptions", api.transcriptions()), ("solvers", api.solvers()),
+                         ("problems", api.problems())):
+        print(f"{title}:")
+        for n in names:
+            print(f"  {n}")
+    return 0
+
+
+def cmd_solve(args) -> int:
+    params = dict(args.param or [])
+    problem = api.problem(args.problem, **params)
+    mesh = {}
+    if args.nodes is not None:
+        mesh["nodes"] = args.nodes
+    if args.segments is not None:
+        mesh["segments"] = args.segments
+    if args.degree is not None:
+        mesh["degree"] = args.degree
+    print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
+    sol = api.solve(problem, transcription=args.transcription, solver=args.solver, verbose=not args.quiet, **mesh)
+    sys.stdout.flush()
+    print()
+    print(sol.summary())
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        from .plotting import plot_solution
+
+        sol.save(out / f"{args.problem}.npz")
+        plot_solution(sol, out / f"{args.problem}.png")
+        print(f"wrote {out / (args.problem + '.npz')} and {out / (args.problem + '.png')}")
+    return 0 if sol.success else 1
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
+                     solver=args.solver)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="octrans", description="Optimal control by direct transcription.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("list", help="registered transcriptions, solvers and problems")
+    p.set_defaults(func=cmd_list)
+    p = sub.add_parser("solve", help="solve a registered problem")
+    p.add_argument("problem")
+    p.add_argument("--transcription", "-t", default="hermite-simpson")
+    p.add_argument("--nodes", "-n", type=int, default=None)
+    p.add_argument("--segments", type=int, default=None)
+    p.add_argument("--degree", type=int, default=None)
+    p.add_argument("--solver", "-s", default="ipopt")
+    p.add_argument("--param", "-p", type=_param, action="append", help="problem parameter NAME=VALUE")
+    p.add_argument("--out", "-o", default=None, help="folder for the solution file and a figure")
+    p.add_argument("--quiet", "-q", action="store_true", help="no line per iteration")
+    p.set_defaults(func=cmd_solve)
+    p = sub.add_parser("reproduce", help="the seed paper's four tether cases, table and figures")
+    p.add_argument("--out", "-o", default="octrans-output/reproduce")
+    p.add_argument("--nodes", "-n", type=int, default=400)
+    p.add_argument("--field-radius", default="orbit", choices=["orbit", "initial"])
+    p.add_argument("--refine", type=int, nargs="*", default=None,
+                   help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
+    p.add_argument("--solver", default="ipopt")
+    p.set_defaults(func=cmd_reproduce)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except OctransError as exc:
+        print(f"octrans: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,69 @@
+import subprocess
+import sys
+import warnings
+from importlib.metadata import entry_points
+
+import pytest
+
+import octrans as oc
+from octrans import registry
+
+
+def test_listing():
+    assert {"trapezoidal", "hermite-simpson", "hermite-simpson-separated"} <= set(oc.transcriptions())
+    assert "ipopt" in oc.solvers()
+    assert {"brachistochrone", "double-integrator"} <= set(oc.problems())
+
+
+def test_plugin_found_through_installed_entry_points():
+    names = {ep.name: ep.value for ep in entry_points(group="octrans.problems")}
+    assert names.get("brachistochrone") == "octrans_textbook:brachistochrone"
+    assert names.get("double-integrator") == "octrans_textbook:double_integrator"
+
+
+def test_broken_plugin_warns_and_others_still_load(monkeypatch):
+    registry.clear_cache()
+    monkeypatch.setitem(registry.BUILTIN["problem"], "broken", "no_such_module_xyz:thing")
+    try:
+        with pytest.warns(RuntimeWarning, match="broken"):
+            names = oc.problems()
+        assert "broken" not in names and "brachistochrone" in names
+    finally:
+        registry.BUILTIN["problem"].pop("broken", None)
+        registry.clear_cache()
+
+
+def test_transcription_by_class_or_instance(brachistochrone):
+    from octrans.transcriptions import HermiteSimpson
+
+    a = oc.solve(brachistochrone, HermiteSimpson, nodes=20)
+    b = oc.solve(brachistochrone, HermiteSimpson(nodes=20))
+    assert a.objective == pytest.approx(b.objective, rel=1e-12)
+
+
+def _run(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "octrans", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_cli_list():
+    r = _run("list")
+    assert r.returncode == 0
+    assert "hermite-simpson" in r.stdout and "ipopt" in r.stdout and "brachistochrone" in r.stdout
+
+
+def test_cli_solve_brachistochrone(tmp_path):
+    r = _run("solve", "brachistochrone", "--transcription", "hermite-simpson", "--nodes", "40",
+             "--solver", "ipopt", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    assert "iter" in out and "objective" in out  # IPOPT's line per iteration, then the summary
+    assert "final time     1.80160" in out
+    assert (tmp_path / "brachistochrone.npz").exists() and (tmp_path / "brachistochrone.png").exists()
+    sol = oc.load(tmp_path / "brachistochrone.npz")
+    assert sol.tf == pytest.approx(1.8016031224530813, rel=1e-5)
+
+
+def test_cli_reports_errors_cleanly():
+    r = _run("solve", "nope")
+    assert r.returncode == 2
+    assert "unknown problem 'nope'" in r.stderr and "Traceback" not in r.stderr
