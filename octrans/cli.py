@@ -59,7 +59,7 @@ def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
     return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
-                     solver=args.solver)
+                     solver=args.solver, verbose=not args.quiet)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,7 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the seed paper's four tether cases, table and figures")
     p.add_argument("--out", "-o", default="octrans-output/reproduce")
     p.add_argument("--nodes", "-n", type=int, default=400)
-    p.add_argument("--field-radius", default="orbit", choices=["orbit", "initial"])
+    p.add_argument("--field-radius", default="orbit", choices=["orbit", "initial", "initial-position"],
+                   help="dipole field at the orbit radius (default), frozen at a0, or at the initial position's radius")
+    p.add_argument("--quiet", "-q", action="store_true", help="no solver line per iteration")
     p.add_argument("--refine", type=int, nargs="*", default=None,
                    help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
     p.add_argument("--solver", default="ipopt")

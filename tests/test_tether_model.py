@@ -384,7 +384,9 @@ def test_field_radius_initial_vs_orbit():
     a = 1.01 * P.a0
     r = a * (1 - 0.05**2) / (1 + 0.05 * math.cos(1.0))
     orbit = model.tether_rates(x, 3.0, P, False, field_radius="orbit")
-    init = model.tether_rates(x, 3.0, P, False, field_radius="initial")
+    init = model.tether_rates(x, 3.0, P, False, field_radius="initial-position")
+    frozen_a0 = model.tether_rates(x, 3.0, P, False, field_radius="initial")
+    np.testing.assert_allclose(np.array(orbit[:5]) * (r / P.a0)**3, frozen_a0[:5], rtol=1e-12)
     # the perturbation part scales like 1/R^3
     kep = math.sqrt(P.mu * a * (1 - 0.05**2)) / r**2 / P.n0
     np.testing.assert_allclose(np.array(orbit[:5]) * (r / P.r0)**3, init[:5], rtol=1e-12)
@@ -417,7 +419,7 @@ def test_parameter_validation(field, value):
 # casadi symbolic evaluation
 # ----------------------------------------------------------------------------
 @pytest.mark.parametrize("librations", [False, True])
-@pytest.mark.parametrize("field_radius", ["orbit", "initial"])
+@pytest.mark.parametrize("field_radius", ["orbit", "initial", "initial-position"])
 def test_symbolic_matches_numeric(librations, field_radius):
     n = 10 if librations else 6
     x = ca.SX.sym("x", n)

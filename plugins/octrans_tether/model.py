@@ -72,7 +72,7 @@ __all__ = [
 ]
 
 #: Accepted values of the ``field_radius`` argument of :func:`tether_rates`.
-FIELD_RADIUS_OPTIONS = ("orbit", "initial")
+FIELD_RADIUS_OPTIONS = ("orbit", "initial", "initial-position")
 
 _CASADI_TYPES = (ca.SX, ca.MX, ca.DM)
 
@@ -485,10 +485,11 @@ def tether_rates(state, I, params: TetherParameters, librations: bool,
         If false the tether stays along the local vertical
         (``theta = phi = 0`` in Eqs. 15-17) and the state has 6 entries; if
         true Eqs. 7-8 (with Eqs. 13-14) are appended and the state has 10.
-    field_radius : {"orbit", "initial"}
+    field_radius : {"orbit", "initial", "initial-position"}
         Radius ``R`` in Eqs. 10-12: the current orbit radius ``r``
-        (``"orbit"``) or the frozen initial radius ``params.r0``
-        (``"initial"``).
+        (``"orbit"``), frozen at the initial orbit's radius taken as its
+        semimajor axis ``params.a0`` (``"initial"``), or frozen at the initial
+        position's radius ``params.r0`` (``"initial-position"``).
 
     Returns
     -------
@@ -519,7 +520,7 @@ def tether_rates(state, I, params: TetherParameters, librations: bool,
     a_bar, e, i, Omega, omega, nu = (state[k] for k in range(6))
     a = a_bar * params.a0
     p, h, r = orbit_quantities(a, e, nu, params.mu)
-    R = r if field_radius == "orbit" else params.r0
+    R = {"orbit": r, "initial": params.a0, "initial-position": params.r0}[field_radius]
     B = magnetic_field(i, omega, nu, R, params.mu_m)
 
     if librations:

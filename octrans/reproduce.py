@@ -1,0 +1,179 @@
+"""``octrans reproduce``: the seed paper's four electrodynamic-tether cases, table and figures.
+
+Boost and deboost, each without and with librations, by compressed Hermite–Simpson on 400
+uniform nodes and IPOPT — the paper's set-up (it used SNOPT) — with the paper's numbers beside
+ours, then optionally the same cases on finer meshes to show the discretisation error.
+"""
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import api
+
+CASES = [("boost", False), ("boost", True), ("deboost", False), ("deboost", True)]
+
+
+def case_label(maneuver: str, librations: bool) -> str:
+    return f"{maneuver}, {'librating' if librations else 'non-librating'}"
+
+
+def case_slug(maneuver: str, librations: bool) -> str:
+    return f"tether-{maneuver}-{'librating' if librations else 'rigid'}"
+
+
+def solve_case(maneuver: str, librations: bool, nodes: int, *, field_radius: str = "orbit",
+               solver: str = "ipopt", guess=None, verbose: bool = True, **params):
+    problem = api.problem("tether", maneuver=maneuver, librations=librations, field_radius=field_radius, **params)
+    sol = api.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, guess=guess, verbose=verbose)
+    return problem, sol
+
+
+def case_report(problem, sol, paper: dict) -> dict:
+    """One row of the reproduction table."""
+    a0_km = problem.tether_parameters.a0 / 1e3
+    i_max = problem.tether_parameters.current_max
+    check = sol.verify()
+    current = sol.controls["I"]
+    delta_a = (sol.states["a"][-1] - 1.0) * a0_km
+    delta_a_prop = (check.states["a"][-1] - 1.0) * a0_km
+    return {
+        "status": sol.status.value,
+        "delta_a_km": delta_a,
+        "paper_delta_a_km": paper["delta_a_km"],
+        "variables": sol.stats["variables"],
+        "equality_constraints": sol.stats["equality_constraints"],
+        "iterations": sol.stats["iterations"],
+        "wall_time_s": sol.stats["wall_time"],
+        "hamiltonian_variation": sol.hamiltonian_spread,
+        "paper_hamiltonian_variation": paper["hamiltonian_variation"],
+        "costate_a_tf": sol.costates["a"][-1],
+        "propagation_error": check.max_error,
+        "propagated_delta_a_km": delta_a_prop,
+        "share_at_bound": float(np.mean(np.abs(current) >= 0.999 * i_max)),
+        "mean_current_A": float(np.mean(current)),
+    }
+
+
+def format_table(rows: list[tuple[str, dict]]) -> str:
+    """A Markdown table of the reproduction."""
+    head = ("| case | Δa [km] | paper | variables | eq. constraints | iterations | time [s] | "
+            "H variation | paper | λ_a(tf) | propagation error | Δa propagated [km] | at bound | mean I [A] |")
+    sep = "|" + "---|" * 14
+    lines = [head, sep]
+    for label, r in rows:
+        lines.append(
+            f"| {label} | {r['delta_a_km']:+.1f} | {r['paper_delta_a_km']:+.1f} | {r['variables']} | "
+            f"{r['equality_constraints']} | {r['iterations']} | {r['wall_time_s']:.1f} | "
+            f"{r['hamiltonian_variation']:.2e} | {r['paper_hamiltonian_variation']:.2e} | {r['costate_a_tf']:+.4f} | "
+            f"{r['propagation_error']:.1e} | {r['propagated_delta_a_km']:+.2f} | {100 * r['share_at_bound']:.0f}% | "
+            f"{r['mean_current_A']:+.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
+    """The paper's Fig. 1 / Fig. 2: current and elements, rigid and librating overlaid."""
+    from .plotting import _pyplot
+
+    plt = _pyplot()
+    panels = [("I", "current I [A]", 1.0), ("a", "a [km]", None), ("e", "e", 1.0), ("i", "i [deg]", np.degrees(1)),
+              ("Omega", "Ω [deg]", np.degrees(1)), ("omega", "ω [deg]", np.degrees(1)),
+              ("theta", "θ [deg]", np.degrees(1)), ("phi", "φ [deg]", np.degrees(1))]
+    fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
+    for librations, style in ((False, dict(color="tab:blue", lw=1.0, label="no librations")),
+                              (True, dict(color="tab:red", lw=1.0, alpha=0.8, label="with librations"))):
+        key = (maneuver, librations)
+        if key not in solutions:
+            continue
+        problem, sol = solutions[key]
+        a0_km = problem.tether_parameters.a0 / 1e3
+        tt = np.linspace(sol.t0, sol.tf, 4000)
+        vals = sol.interpolate(tt)
+        for ax, (name, label, factor) in zip(axes.flat, panels):
+            if name not in vals:
+                continue
+            y = vals[name] * (a0_km if name == "a" else factor)
+            if name == "I":
+                ax.step(sol.t, sol.controls["I"], where="mid", **style)
+            else:
+                ax.plot(tt, y, **style)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("τ = n₀ t [rad]")
+    for ax in axes[0]:
+        sec = ax.secondary_xaxis("top", functions=(lambda x: x / n0 / 3600.0, lambda h: h * 3600.0 * n0))
+        sec.set_xlabel("t [h]", fontsize=8)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"Optimal orbit {maneuver} with an electrodynamic tether (Hermite–Simpson, {sol.t.size} nodes)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, field_radius: str = "orbit",
+              refine: list[int] | None = None, solver: str = "ipopt", verbose: bool = True) -> int:
+    """Solve the paper's four cases, print the table, write figures and solution files to ``out``."""
+    from octrans_tether import PAPER
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    solutions, rows = {}, []
+    t_all = time.perf_counter()
+    for k, (maneuver, librations) in enumerate(CASES, 1):
+        label = case_label(maneuver, librations)
+        print(f"[{k}/4] {label}: compressed Hermite–Simpson, {nodes} nodes, {solver} ...", flush=True)
+        problem, sol = solve_case(maneuver, librations, nodes, field_radius=field_radius, solver=solver,
+                                  verbose=verbose)
+        solutions[(maneuver, librations)] = (problem, sol)
+        row = case_report(problem, sol, PAPER[(maneuver, librations)])
+        rows.append((label, row))
+        print(f"[{k}/4] {label}: {sol.status}, Δa = {row['delta_a_km']:+.2f} km (paper {row['paper_delta_a_km']:+.1f}),"
+              f" {row['iterations']} iterations, {row['wall_time_s']:.1f} s", flush=True)
+        sol.save(out / f"{case_slug(maneuver, librations)}.npz")
+
+    n0 = next(iter(solutions.values()))[0].tether_parameters.n0
+    for maneuver, fig in (("boost", "fig1-boost.png"), ("deboost", "fig2-deboost.png")):
+        plot_cases(solutions, maneuver, out / fig, n0)
+    table = format_table(rows)
+    with open(out / "table.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["case", *rows[0][1].keys()])
+        for label, r in rows:
+            w.writerow([label, *r.values()])
+
+    refine_table = ""
+    if refine:
+        lines = ["| case | " + " | ".join(f"Δa at {n} nodes [km]" for n in [nodes, *refine]) + " |",
+                 "|---|" + "---|" * (len(refine) + 1)]
+        for maneuver, librations in CASES:
+            problem, sol = solutions[(maneuver, librations)]
+            a0_km = problem.tether_parameters.a0 / 1e3
+            values = [(sol.states["a"][-1] - 1) * a0_km]
+            guess = sol
+            for n in refine:
+                print(f"refining {case_label(maneuver, librations)} on {n} nodes ...", flush=True)
+                _, fine = solve_case(maneuver, librations, n, field_radius=field_radius, solver=solver,
+                                     guess=guess, verbose=False)
+                values.append((fine.states["a"][-1] - 1) * a0_km)
+                guess = fine
+            lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")
+        refine_table = "\n".join(lines)
+
+    text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, ""]
+    if refine_table:
+        text += ["## Discretisation study (warm-started refinements)", "", refine_table, ""]
+    (out / "table.md").write_text("\n".join(text))
+    print()
+    print(table)
+    if refine_table:
+        print()
+        print(refine_table)
+    print()
+    print(f"total time {time.perf_counter() - t_all:.1f} s")
+    print(f"wrote figures, table and solutions to {out.resolve()}")
+    return 0 if all(r["status"] in ("optimal", "optimal_inaccurate") for _, r in rows) else 1

@@ -1,0 +1,72 @@
+"""Solves of the seed paper's tether problem, checked against independently established values.
+
+The reference values come from an independent implementation of the same formulation
+(issue 3): at 400 uniform Hermite–Simpson nodes with the field at the orbit radius,
+Δa = +225.2 (boost) and -237.7 km (deboost) without librations; with the field frozen at a0,
+the non-librating deboost gives -226.1 km, the paper's number.
+"""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import octrans as oc
+
+
+def delta_a_km(problem, sol):
+    return (sol.states["a"][-1] - 1.0) * problem.tether_parameters.a0 / 1e3
+
+
+def test_nlp_size_matches_the_paper():
+    """400 nodes, librating: 4400 variables and 4004 equality constraints (defects + boundary)."""
+    p = oc.problem("tether", maneuver="boost", librations=True)
+    from octrans.transcriptions import HermiteSimpson
+
+    nlp = HermiteSimpson(nodes=400).transcribe(p.compile())
+    assert nlp.n == 4400
+    assert int(np.sum(nlp.lbg == nlp.ubg)) == 4004 == nlp.m
+
+
+@pytest.mark.parametrize("maneuver, field_radius, expected", [
+    ("boost", "orbit", 225.2),
+    ("deboost", "orbit", -237.7),
+    ("deboost", "initial", -226.1),
+])
+def test_non_librating_400_nodes(maneuver, field_radius, expected):
+    p = oc.problem("tether", maneuver=maneuver, librations=False, field_radius=field_radius)
+    sol = oc.solve(p, "hermite-simpson", nodes=400)
+    assert sol.success
+    assert delta_a_km(p, sol) == pytest.approx(expected, abs=0.3)
+    # transversality: a(tf) is maximised (boost) or minimised (deboost): lambda_a(tf) = -/+1
+    assert sol.costates["a"][-1] == pytest.approx(-1.0 if maneuver == "boost" else 1.0, abs=1e-6)
+    # the current is bang-bang, mean negative for boost (the paper's Fig. 1)
+    current = sol.controls["I"]
+    assert np.mean(np.abs(current) > 0.99 * 4.0) > 0.9
+    assert np.sign(np.mean(current)) == (-1 if maneuver == "boost" else 1)
+    # the propagated a(tf) agrees with the collocated one to a few metres
+    check = sol.verify()
+    assert abs(check.states["a"][-1] - sol.states["a"][-1]) * 6878e3 < 5.0
+
+
+def test_bad_tether_arguments():
+    with pytest.raises(oc.DefinitionError, match="maneuver must be one of 'boost', 'deboost'"):
+        oc.problem("tether", maneuver="up")
+    with pytest.raises(oc.DefinitionError, match="field_radius"):
+        oc.problem("tether", field_radius="surface")
+    with pytest.raises(oc.DefinitionError, match="no constant 'mass'"):
+        oc.problem("tether", mass=3.0)
+    with pytest.raises(oc.DefinitionError, match="current_max"):
+        oc.problem("tether", current_max=-1.0)
+
+
+def test_reproduce_end_to_end(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "octrans", "reproduce", "--nodes", "40", "--out", str(tmp_path),
+                        "--quiet"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for name in ("fig1-boost.png", "fig2-deboost.png", "table.md", "table.csv",
+                 "tether-boost-rigid.npz", "tether-deboost-librating.npz"):
+        assert (tmp_path / name).exists(), name
+    assert "| boost, librating |" in r.stdout and "+229.6" in r.stdout  # ours beside the paper's
+    sol = oc.load(tmp_path / "tether-boost-librating.npz")
+    assert sol.success and sol.stats["variables"] == 40 * 11
