@@ -27,6 +27,9 @@ BUILTIN: dict[str, dict[str, str]] = {
         "trapezoidal": "octrans.transcriptions.trapezoidal:Trapezoidal",
         "hermite-simpson": "octrans.transcriptions.hermite_simpson:HermiteSimpson",
         "hermite-simpson-separated": "octrans.transcriptions.hermite_simpson:HermiteSimpsonSeparated",
+        "lgr": "octrans.transcriptions.pseudospectral:LGR",
+        "lgl": "octrans.transcriptions.pseudospectral:LGL",
+        "lg": "octrans.transcriptions.pseudospectral:LG",
     },
     "solver": {
         "ipopt": "octrans.solvers.ipopt:Ipopt",
