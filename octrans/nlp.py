@@ -97,6 +97,9 @@ class NLP:
     variables: Layout
     constraints: Layout
     info: dict = field(default_factory=dict)
+    #: initial multipliers (scaled NLP), e.g. from a solution on the same mesh; None = zeros
+    lam_g0: np.ndarray | None = None
+    lam_x0: np.ndarray | None = None
 
     @property
     def n(self) -> int:

@@ -33,6 +33,7 @@ BUILTIN: dict[str, dict[str, str]] = {
     },
     "solver": {
         "ipopt": "octrans.solvers.ipopt:Ipopt",
+        "sqp": "octrans.solvers.sqp:SQP",
     },
     # The problem plugins ship in plugins/ and register by entry point; this table lets a
     # source checkout that was not pip-installed find them too.

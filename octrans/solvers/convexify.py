@@ -1,0 +1,146 @@
+"""Make the Lagrangian Hessian positive definite for a convex QP solver.
+
+Three modifications, tried in order (Nocedal & Wright, *Numerical Optimization*, 2nd ed.,
+Sec. 3.4 and 18.1; Wächter & Biegler 2006, Sec. 3.1 for the inertia-controlled shift):
+
+1. **Block eigenvalue modification** when the Hessian is block diagonal with small blocks
+   (its sparsity graph's connected components): each block's eigenvalues below ``delta``
+   are raised to ``delta``.
+2. **Augmented-Lagrangian convexification** ``H + rho J_E' J_E`` over the equality rows:
+   on the QP's feasible set ``J_E d = -c_E`` the term is constant, so the QP step is
+   unchanged, and by Debreu's lemma it is positive definite for a large enough ``rho``
+   whenever the reduced Hessian is; the QP's equality multipliers are recovered as
+   ``y_E + rho J_E d``.
+3. **A shift** ``+ tau I`` with ``tau`` increased by factors of 10 until positive definite,
+   started from a fraction of the last successful shift.
+
+Positive definiteness is decided from the inertia of a symmetric LDL'-like factorisation
+(SuperLU with diagonal pivoting in symmetric mode: the signs of U's diagonal).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import splu
+
+
+@dataclass
+class Modification:
+    """What was done to the Hessian: ``method`` in {"none", "blocks", "rho", "shift"}."""
+
+    method: str = "none"
+    rho: float = 0.0
+    shift: float = 0.0
+    clipped: int = 0  # eigenvalues raised (block method)
+
+    def __str__(self) -> str:
+        if self.method == "none":
+            return "-"
+        if self.method == "blocks":
+            return f"eig({self.clipped})"
+        parts = []
+        if self.rho:
+            parts.append(f"rho={self.rho:.0e}")
+        if self.shift:
+            parts.append(f"tau={self.shift:.0e}")
+        return ",".join(parts) or self.method
+
+
+def is_positive_definite(M: sp.spmatrix) -> bool | None:
+    """Whether symmetric ``M`` is positive definite; ``None`` if the test cannot decide."""
+    n = M.shape[0]
+    if n == 0:
+        return True
+    if n <= 400:
+        try:
+            np.linalg.cholesky(M.toarray() if sp.issparse(M) else M)
+            return True
+        except np.linalg.LinAlgError:
+            return False
+    try:
+        lu = splu(sp.csc_matrix(M), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
+    except RuntimeError:  # exactly singular
+        return False
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return None
+    d = lu.U.diagonal()
+    return bool(np.all(d > 0) and np.all(np.isfinite(d)))
+
+
+def symmetric_from_upper(U: sp.spmatrix) -> sp.csc_matrix:
+    U = sp.csc_matrix(U)
+    return sp.csc_matrix(U + U.T - sp.diags(U.diagonal()))
+
+
+class Convexifier:
+    """Positive-definite modification of a sequence of Hessians with a fixed pattern."""
+
+    def __init__(self, pattern_upper: sp.spmatrix, delta: float = 1e-8, block_max: int = 64):
+        S = symmetric_from_upper(abs(pattern_upper).astype(bool).astype(float))
+        self.n = S.shape[0]
+        ncomp, labels = connected_components(S, directed=False)
+        sizes = np.bincount(labels, minlength=ncomp)
+        self.blocks = None
+        if self.n and sizes.max() <= block_max:
+            order = np.argsort(labels, kind="stable")
+            self.blocks = np.split(order, np.cumsum(sizes)[:-1])
+        self.delta = delta
+        self.last_shift = 0.0
+        self.last_rho = 0.0
+
+    def __call__(self, H: sp.spmatrix, J_eq: sp.spmatrix | None = None) -> tuple[sp.csc_matrix, Modification]:
+        """``(P, modification)`` with ``P`` symmetric positive definite (full, not triangular)."""
+        H = sp.csc_matrix(H)
+        scale = max(float(abs(H).max()) if H.nnz else 0.0, 1.0)
+        delta = self.delta * scale
+        eye = sp.identity(self.n, format="csc")
+        if self.blocks is not None:
+            return self._blocks(H, delta)
+        if is_positive_definite(H + delta * eye):
+            self.last_shift /= 4
+            return H + delta * eye, Modification("none")
+        JtJ = None
+        if J_eq is not None and J_eq.shape[0]:
+            JtJ = sp.csc_matrix(J_eq.T @ J_eq)
+            jscale = max(float(abs(JtJ).max()), 1e-300)
+            rho0 = scale / jscale
+            start = max(rho0, self.last_rho / 10) if self.last_rho else rho0
+            rho = start
+            while rho <= 1e6 * rho0:
+                M = H + rho * JtJ + delta * eye
+                if is_positive_definite(M):
+                    self.last_rho = rho
+                    return M, Modification("rho", rho=rho)
+                rho *= 100
+            rho = self.last_rho = min(rho, 1e2 * rho0)
+            base = H + rho * JtJ
+        else:
+            rho = 0.0
+            base = H
+        tau = max(self.last_shift / 4, 1e-4 * scale)
+        for _ in range(40):
+            M = base + (tau + delta) * eye
+            if is_positive_definite(M):
+                self.last_shift = tau
+                return M, Modification("shift", rho=rho, shift=tau)
+            tau *= 10
+        raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
+
+    def _blocks(self, H: sp.csc_matrix, delta: float):
+        Hd = H.tolil()
+        clipped = 0
+        out = sp.lil_matrix(H.shape)
+        for idx in self.blocks:
+            B = H[idx][:, idx].toarray()
+            B = 0.5 * (B + B.T)
+            w, V = np.linalg.eigh(B)
+            low = w < delta
+            clipped += int(low.sum())
+            w = np.where(low, np.maximum(delta, np.abs(w)), w)
+            out[np.ix_(idx, idx)] = (V * w) @ V.T
+        del Hd
+        return sp.csc_matrix(out), Modification("blocks" if clipped else "none", clipped=clipped)

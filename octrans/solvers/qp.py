@@ -1,0 +1,182 @@
+"""Convex QP subproblems ``min 1/2 x'Px + q'x  s.t.  l <= A x <= u`` for the SQP.
+
+- :class:`OSQPBackend`: OSQP (Stellato et al. 2020) set up once on a fixed sparsity, values
+  updated every call, warm-started, tolerances set per call;
+- :class:`CvxpyBackend`: the same QP through cvxpy, to cross-check with any installed solver;
+- :func:`active_set_polish`: our own polish — identify the active set from the multipliers
+  and constraint values, solve the equality-constrained KKT system with a sparse direct
+  factorisation and iterative refinement, then correct the working set by primal-dual
+  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold.
+
+Multipliers follow OSQP's (and CasADi's) sign: ``y < 0`` at an active lower bound,
+``y > 0`` at an active upper bound, stationarity ``P x + q + A' y = 0``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from ..sparse import FixedPattern
+
+INF = 1e30
+
+
+@dataclass
+class QPResult:
+    x: np.ndarray
+    y: np.ndarray
+    status: str  # "solved", "solved_inaccurate", "infeasible", "max_iterations", "error"
+    iterations: int = 0
+    polished: bool = False
+    residual: float = np.inf
+    info: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("solved", "solved_inaccurate")
+
+
+def qp_residual(P, q, A, l, u, x, y) -> float:
+    """Largest of primal infeasibility, dual residual and complementarity of a QP point."""
+    Ax = A @ x
+    prim = np.max(np.maximum(np.maximum(l - Ax, Ax - u), 0.0), initial=0.0)
+    dual = np.max(np.abs(P @ x + q + A.T @ y), initial=0.0)
+    with np.errstate(invalid="ignore"):
+        dl = np.where(l > -INF, np.abs(Ax - l), 1.0)
+        du = np.where(u < INF, np.abs(u - Ax), 1.0)
+    comp = np.max(np.where(y < 0, -y * dl, y * du), initial=0.0)
+    return float(max(prim, dual, comp))
+
+
+def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11) -> QPResult | None:
+    """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc)."""
+    n, m = P.shape[0], A.shape[0]
+    A = sp.csr_matrix(A)
+    Ax = A @ x
+    scale_y = max(1.0, float(np.max(np.abs(y), initial=0.0)))
+    tol_y = 1e-9 * scale_y
+    eq = (l == u)
+    gap = 1e-9 * np.maximum(1.0, np.abs(Ax))
+    lower = ~eq & (l > -INF) & ((y < -tol_y) | ((Ax - l < gap) & (y <= 0)))
+    upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
+    upper &= ~lower
+    Pc = sp.csc_matrix(P)
+    for it in range(max_iter):
+        active = eq | lower | upper
+        idx = np.flatnonzero(active)
+        b = np.where(lower[idx] | eq[idx], l[idx], u[idx])
+        Aw = A[idx]
+        K = sp.bmat([[Pc + reg * sp.identity(n), Aw.T], [Aw, -reg * sp.identity(idx.size)]], format="csc")
+        K0 = sp.bmat([[Pc, Aw.T], [Aw, None]], format="csc")
+        rhs = np.concatenate([-q, b])
+        try:
+            lu = splu(K)
+        except RuntimeError:
+            return None
+        sol = lu.solve(rhs)
+        for _ in range(3):  # iterative refinement against the unregularised system
+            r = rhs - K0 @ sol
+            if np.max(np.abs(r)) < 1e-14 * max(1.0, np.max(np.abs(rhs))):
+                break
+            sol = sol + lu.solve(r)
+        if not np.all(np.isfinite(sol)):
+            return None
+        xs = sol[:n]
+        ys = np.zeros(m)
+        ys[idx] = sol[n:]
+        Ax = A @ xs
+        tol_p = 1e-9 * np.maximum(1.0, np.abs(Ax))
+        viol_lo = ~active & (l > -INF) & (Ax < l - tol_p)
+        viol_hi = ~active & (u < INF) & (Ax > u + tol_p)
+        wrong_lo = lower & (ys > tol_y)
+        wrong_hi = upper & (ys < -tol_y)
+        if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
+            return QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
+                            residual=qp_residual(P, q, A, l, u, xs, ys))
+        lower = (lower & ~wrong_lo) | viol_lo
+        upper = (upper & ~wrong_hi) | viol_hi
+    return None
+
+
+class OSQPBackend:
+    """OSQP on fixed patterns of ``P`` (upper triangle) and ``A``."""
+
+    name = "osqp"
+
+    def __init__(self, P_pattern: sp.spmatrix, A_pattern: sp.spmatrix, max_iter: int = 20000, verbose: bool = False):
+        self.P_fixed = FixedPattern(sp.triu(P_pattern))
+        self.A_fixed = FixedPattern(A_pattern)
+        self.max_iter = max_iter
+        self.verbose = verbose
+        self.solver = None
+
+    def solve(self, P, q, A, l, u, *, x0=None, y0=None, eps: float = 1e-6) -> QPResult:
+        import osqp
+
+        Px = self.P_fixed.values(sp.triu(P))
+        Ax = self.A_fixed.values(A)
+        l, u = np.clip(l, -INF, INF), np.clip(u, -INF, INF)
+        if self.solver is None:
+            self.solver = osqp.OSQP()
+            self.solver.setup(self.P_fixed.matrix(Px), q, self.A_fixed.matrix(Ax), l, u, verbose=self.verbose,
+                              eps_abs=eps, eps_rel=eps, max_iter=self.max_iter, polishing=True,
+                              polish_refine_iter=5, warm_starting=True, adaptive_rho=True,
+                              eps_prim_inf=1e-9, eps_dual_inf=1e-9)
+        else:
+            self.solver.update(q=q, l=l, u=u, Px=Px, Ax=Ax)
+            self.solver.update_settings(eps_abs=eps, eps_rel=eps)
+        if x0 is not None:
+            self.solver.warm_start(x=x0, y=y0)
+        res = self.solver.solve()
+        status = {
+            "solved": "solved",
+            "solved inaccurate": "solved_inaccurate",
+            "primal infeasible": "infeasible",
+            "primal infeasible inaccurate": "infeasible",
+            "dual infeasible": "unbounded",
+            "dual infeasible inaccurate": "unbounded",
+            "maximum iterations reached": "max_iterations",
+        }.get(res.info.status, "error")
+        x = np.asarray(res.x, dtype=float) if res.x is not None else np.full(q.size, np.nan)
+        y = np.asarray(res.y, dtype=float) if res.y is not None else np.full(l.size, np.nan)
+        if status in ("max_iterations",) and np.all(np.isfinite(x)):
+            status = "solved_inaccurate"
+        return QPResult(x, y, status, iterations=int(res.info.iter), polished=res.info.status_polish == 1,
+                        info={"native": res.info.status})
+
+
+class CvxpyBackend:
+    """The QP through cvxpy (``solver=`` any QP solver cvxpy has installed)."""
+
+    name = "cvxpy"
+
+    def __init__(self, solver: str | None = None):
+        self.solver_name = solver
+
+    def solve(self, P, q, A, l, u, *, x0=None, y0=None, eps: float = 1e-6) -> QPResult:
+        import cvxpy as cp
+
+        n = q.size
+        x = cp.Variable(n)
+        A = sp.csr_matrix(A)
+        lo = np.flatnonzero(l > -INF)
+        hi = np.flatnonzero(u < INF)
+        cons = [A[lo] @ x >= l[lo], A[hi] @ x <= u[hi]]
+        obj = cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(sp.csc_matrix(P))) + q @ x)
+        prob = cp.Problem(obj, cons)
+        try:
+            prob.solve(solver=self.solver_name)
+        except cp.error.SolverError as exc:
+            return QPResult(np.full(n, np.nan), np.full(l.size, np.nan), "error", info={"native": str(exc)})
+        if prob.status not in ("optimal", "optimal_inaccurate"):
+            status = {"infeasible": "infeasible", "unbounded": "unbounded"}.get(prob.status, "error")
+            return QPResult(np.full(n, np.nan), np.full(l.size, np.nan), status, info={"native": prob.status})
+        y = np.zeros(l.size)
+        y[lo] -= np.asarray(cons[0].dual_value).ravel()
+        y[hi] += np.asarray(cons[1].dual_value).ravel()
+        return QPResult(np.asarray(x.value).ravel(), y,
+                        "solved" if prob.status == "optimal" else "solved_inaccurate",
+                        info={"native": prob.status, "solver": prob.solver_stats.solver_name})

@@ -1,0 +1,634 @@
+"""octrans' own SQP: exact-Hessian line-search SQP with OSQP subproblems.
+
+The algorithm (Nocedal & Wright, *Numerical Optimization*, 2nd ed., Alg. 18.3, with the
+safeguards of Secs. 15.4-15.6 and 18.3-18.5; Gill, Murray & Saunders 2005 for elastic mode):
+
+1. QP subproblem at ``z_k``: ``min 1/2 d'P d + grad f'd`` s.t. the linearised constraints and
+   the variable bounds, ``P`` the exact Lagrangian Hessian made positive definite
+   (:mod:`.convexify`) or a damped BFGS approximation (Powell 1978).
+2. The QP is solved by OSQP on a fixed sparsity set up once per solve, warm-started from the
+   previous step and multipliers, with tolerances tied to the current KKT error (inexact SQP);
+   then polished by our active-set polish (:func:`.qp.active_set_polish`), keeping whichever
+   point has the smaller QP residual.
+3. Globalisation by the l1 merit function ``phi = f + nu ||c||_1`` with the penalty update
+   of N&W Eq. 18.36, Armijo backtracking, and a second-order correction (N&W Sec. 15.6)
+   against the Maratos effect when the full step is rejected.  A failed line search is never
+   accepted; a NaN or inf in an evaluation counts as a rejected trial.
+4. Elastic mode (l1 relaxation of the linearised constraints) when a QP is infeasible or its
+   multipliers blow up; a point where the elastic feasibility QP cannot reduce the linearised
+   infeasibility is reported as locally ``infeasible``.
+5. Termination on the scaled KKT residuals of :mod:`octrans.kkt` (the same function is
+   applied to IPOPT's results).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import DefinitionError, UnknownNameError
+from ..kkt import kkt_residuals
+from ..nlp import NLP
+from ..sparse import casadi_to_scipy, pattern_of
+from ..status import ADVICE, Status
+from .base import NLPResult, NLPSolver
+from .convexify import Convexifier, Modification, symmetric_from_upper
+from .qp import INF, CvxpyBackend, OSQPBackend, QPResult, active_set_polish, qp_residual
+
+STATUS_MAP = {
+    "converged": Status.OPTIMAL,
+    "acceptable": Status.OPTIMAL_INACCURATE,
+    "infeasible": Status.INFEASIBLE,
+    "max_iterations": Status.MAX_ITERATIONS,
+    "time_limit": Status.TIME_LIMIT,
+    "line_search_failed": Status.NUMERICAL_ERROR,
+    "nan_at_guess": Status.NUMERICAL_ERROR,
+    "qp_failed": Status.NUMERICAL_ERROR,
+    "hessian_failed": Status.NUMERICAL_ERROR,
+}
+
+MESSAGES = {
+    "converged": "SQP converged: scaled KKT residuals below tol",
+    "acceptable": "SQP stopped at an acceptable point (KKT residuals below acceptable_tol, not tol)",
+    "infeasible": ("SQP converged to a point that locally minimises the constraint violation "
+                   "(the linearised constraints cannot be satisfied)"),
+    "max_iterations": "SQP reached max_iter",
+    "time_limit": "SQP reached time_limit",
+    "line_search_failed": "SQP line search failed: no step decreases the merit function",
+    "nan_at_guess": "NaN or inf in the objective or constraints at the initial guess",
+    "qp_failed": "the QP subproblem could not be solved",
+    "hessian_failed": "NaN or inf in the Lagrangian Hessian",
+}
+
+
+class SQP(NLPSolver):
+    """Line-search SQP with OSQP subproblems (see the module docstring).
+
+    Options
+    -------
+    tol : KKT tolerance (primal, scaled stationarity and complementarity), default 1e-8.
+    acceptable_tol : tolerance for ``optimal_inaccurate`` when the iteration stalls (1e-5).
+    max_iter : SQP iterations (300).  time_limit : seconds (inf).
+    hessian : ``"exact"`` (default) or ``"bfgs"`` (dense damped BFGS, small problems).
+    qp_solver : ``"osqp"`` (default) or ``"cvxpy"``; ``cvxpy_solver``: the solver cvxpy uses.
+    qp_max_iter : OSQP iterations per QP (20000).  polish : our active-set polish (True).
+    second_order_correction : (True).  elastic : elastic mode (True).
+    verbose : a line per iteration (False).
+    """
+
+    name = "sqp"
+    options: dict[str, Any] = {
+        "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
+        "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
+        "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,
+        "line_search": "filter",
+    }
+    STATUS_MAP = STATUS_MAP
+
+    def __init__(self, **options: Any):
+        super().__init__(**options)
+        if self.settings["hessian"] not in ("exact", "bfgs"):
+            raise DefinitionError(f"sqp option hessian must be 'exact' or 'bfgs', got {self.settings['hessian']!r}")
+        if self.settings["line_search"] not in ("filter", "l1"):
+            raise DefinitionError(f"sqp option line_search must be 'filter' or 'l1', got {self.settings['line_search']!r}")
+        if self.settings["qp_solver"] not in ("osqp", "cvxpy"):
+            raise DefinitionError(f"sqp option qp_solver must be 'osqp' or 'cvxpy', got {self.settings['qp_solver']!r}")
+        for key in ("tol", "acceptable_tol"):
+            if not (isinstance(self.settings[key], (int, float)) and self.settings[key] > 0):
+                raise DefinitionError(f"sqp option {key} must be a positive number, got {self.settings[key]!r}")
+
+    def solve(self, nlp: NLP) -> NLPResult:
+        return _Run(nlp, self.settings).run()
+
+
+class _Run:
+    """One SQP solve (state kept on the instance so the steps read like the algorithm)."""
+
+    ETA = 1e-4          # Armijo constant
+    ALPHA_MIN = 1e-10
+    Y_BIG = 1e6         # QP multipliers beyond this (relative to |grad f|) switch to elastic mode
+    RHO_PENALTY = 0.5   # N&W Eq. 18.36
+
+    def __init__(self, nlp: NLP, settings: dict):
+        self.nlp, self.s = nlp, settings
+        self.out = sys.stdout
+        self.fn = nlp.functions
+        self.n, self.m = nlp.n, nlp.m
+        self.lbz, self.ubz = np.asarray(nlp.lbz, float), np.asarray(nlp.ubz, float)
+        self.lbg, self.ubg = np.asarray(nlp.lbg, float), np.asarray(nlp.ubg, float)
+        self.eq = self.lbg == self.ubg
+        self.stats = {k: 0 for k in ("qp_iterations", "polish_successes", "polish_attempts", "backtracks",
+                                     "second_order_corrections", "elastic_iterations", "hessian_modifications",
+                                     "evaluations")}
+        self.t_eval = self.t_qp = self.t_hess = 0.0
+        self.history: dict[str, list] = {k: [] for k in ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit",
+                                                         "qp_status", "qp_iter", "hessian")}
+        row, col, shape = pattern_of(self.fn.jac_g_sparsity)
+        self.J_pattern = sp.csc_matrix((np.ones(row.size), row, col), shape=shape)
+        row, col, shape = pattern_of(self.fn.hess_sparsity)
+        self.H_pattern = sp.csc_matrix((np.ones(row.size), row, col), shape=shape)
+        self.A_pattern = sp.vstack([self.J_pattern, sp.identity(self.n)], format="csc")
+        J_E = self.J_pattern[np.flatnonzero(self.eq)]
+        Hs = symmetric_from_upper(self.H_pattern)
+        self.P_pattern = sp.triu(abs(Hs) + abs(J_E.T @ J_E) + sp.identity(self.n), format="csc")
+        self.convexify = Convexifier(self.H_pattern)
+        self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
+                        if settings["qp_solver"] == "osqp" else CvxpyBackend(settings["cvxpy_solver"]))
+        self.elastic_backend = None
+        self.nu_elastic = 100.0
+        self.elastic_mode = False
+        self.radius = 1e3  # box trust region on the (scaled) step, shrunk after failed line searches
+        self.bfgs = None
+        if settings["hessian"] == "bfgs":
+            if self.n > 3000:
+                raise DefinitionError(
+                    f"sqp option hessian='bfgs' keeps a dense {self.n}x{self.n} matrix; use hessian='exact' "
+                    "for NLPs with more than 3000 variables")
+            self.bfgs = np.eye(self.n)
+
+    # -- evaluations --------------------------------------------------------------
+    def evaluate(self, z):
+        t = time.perf_counter()
+        self.stats["evaluations"] += 1
+        try:
+            f, g = self.fn.fg(z)
+            f, g = float(f), np.asarray(g, dtype=float).ravel()
+        except RuntimeError:
+            f, g = math.nan, np.full(self.m, math.nan)
+        self.t_eval += time.perf_counter() - t
+        return f, g
+
+    def derivatives(self, z):
+        t = time.perf_counter()
+        _, grad = self.fn.grad_f(z)
+        _, jac = self.fn.jac_g(z)
+        self.t_eval += time.perf_counter() - t
+        return np.asarray(grad, dtype=float).ravel(), casadi_to_scipy(jac)
+
+    def hessian(self, z, lam_g):
+        t = time.perf_counter()
+        H = casadi_to_scipy(self.fn.hess_lag(z, 1.0, lam_g))
+        self.t_eval += time.perf_counter() - t
+        return H
+
+    def violation(self, g) -> float:
+        return float(np.sum(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)))
+
+    # -- QP -----------------------------------------------------------------------
+    def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None) -> QPResult:
+        backend = backend or self.backend
+        t = time.perf_counter()
+        res = backend.solve(P, q, A, l, u, x0=x0, y0=y0, eps=eps)
+        self.stats["qp_iterations"] += res.iterations
+        if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)):
+            res.residual = qp_residual(P, q, A, l, u, res.x, res.y)
+        if self.s["polish"] and res.status in ("solved", "solved_inaccurate", "max_iterations") \
+                and np.all(np.isfinite(res.x)):
+            self.stats["polish_attempts"] += 1
+            pol = active_set_polish(P, q, A, l, u, res.x, res.y)
+            if pol is not None and pol.residual <= res.residual:
+                self.stats["polish_successes"] += 1
+                pol.iterations = res.iterations
+                res = pol
+        self.t_qp += time.perf_counter() - t
+        return res
+
+    def elastic_qp(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False):
+        """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``."""
+        n, m = self.n, self.m
+        I_m = sp.identity(m, format="csc")
+        A_el = sp.bmat([[J, -I_m, I_m], [sp.identity(n), None, None], [None, I_m, None], [None, None, I_m]],
+                       format="csc")
+        small = 1e-8 * max(1.0, float(abs(P).max()) if P.nnz else 1.0)
+        Pd = small * sp.identity(n) if feasibility_only else P
+        P_el = sp.block_diag([Pd, small * sp.identity(2 * m)], format="csc")
+        q_el = np.concatenate([np.zeros(n) if feasibility_only else q, np.full(2 * m, nu)])
+        l_el = np.concatenate([l, lz, np.zeros(2 * m)])
+        u_el = np.concatenate([u, uz, np.full(2 * m, INF)])
+        if self.elastic_backend is None:
+            patt_A = sp.bmat([[self.J_pattern, -I_m, I_m], [sp.identity(n), None, None], [None, I_m, None],
+                              [None, None, I_m]], format="csc")
+            patt_P = sp.block_diag([self.P_pattern, sp.identity(2 * m)], format="csc")
+            self.elastic_backend = (OSQPBackend(patt_P, patt_A, max_iter=self.s["qp_max_iter"])
+                                    if self.s["qp_solver"] == "osqp" else CvxpyBackend(self.s["cvxpy_solver"]))
+        res = self.solve_qp(P_el, q_el, A_el, l_el, u_el, None, None, 1e-9, backend=self.elastic_backend)
+        d = res.x[:n]
+        slack = float(np.sum(res.x[n:])) if np.all(np.isfinite(res.x)) else math.inf
+        y = np.concatenate([res.y[:m], res.y[m:m + n]]) if np.all(np.isfinite(res.y)) else np.full(m + n, np.nan)
+        return res, d, y, slack
+
+    # -- main loop -------------------------------------------------------------------
+    def log_header(self):
+        if self.s["verbose"]:
+            print(" iter     objective     inf_pr    inf_du     compl    |d|      alpha   merit        "
+                  "qp(status,iters)  polish  hessian", file=self.out, flush=True)
+
+    def log(self, k, f, kkt, dnorm, alpha, merit, qp, hmod, elastic=False):
+        self.history["obj"].append(f)
+        self.history["inf_pr"].append(kkt.primal)
+        self.history["inf_du"].append(kkt.stationarity)
+        self.history["compl"].append(kkt.complementarity)
+        self.history["alpha"].append(alpha)
+        self.history["merit"].append(merit)
+        self.history["qp_status"].append(qp.status if qp else "")
+        self.history["qp_iter"].append(qp.iterations if qp else 0)
+        self.history["hessian"].append(str(hmod) if hmod else "")
+        if self.s["verbose"]:
+            qs = f"{qp.status[:12]:>12s},{qp.iterations:5d}" if qp else " " * 18
+            hmod = f"{hmod or '-'} mu={self._mu:.0e} R={self.radius:.0e}" if qp else hmod
+            print(f"{k:5d}  {f:+.8e}  {kkt.primal:8.2e}  {kkt.stationarity:8.2e}  {kkt.complementarity:8.2e}"
+                  f"  {dnorm:8.2e}  {alpha:7.1e}  {merit:+.6e}  {qs}  {'yes' if qp and qp.polished else 'no':>6s}"
+                  f"  {hmod or '-'}{' elastic' if elastic else ''}", file=self.out, flush=True)
+
+    def run(self) -> NLPResult:
+        t_start = time.perf_counter()
+        s = self.s
+        z = np.clip(np.asarray(self.nlp.z0, float), self.lbz, self.ubz)
+        lam_g = np.zeros(self.m) if self.nlp.lam_g0 is None else np.asarray(self.nlp.lam_g0, float).copy()
+        lam_x = np.zeros(self.n) if self.nlp.lam_x0 is None else np.asarray(self.nlp.lam_x0, float).copy()
+        f, g = self.evaluate(z)
+        if not (math.isfinite(f) and np.all(np.isfinite(g))):
+            bad = np.flatnonzero(~np.isfinite(g))
+            where = f" (constraint rows {bad[:5].tolist()}{'...' if bad.size > 5 else ''})" if bad.size else ""
+            return self.result(z, f, g, lam_g, lam_x, "nan_at_guess", 0, t_start,
+                               extra=f"{where}; check that the dynamics are defined at the guess "
+                                     "(division by zero, sqrt or log of a negative number) or give a better guess=")
+        grad, J = self.derivatives(z)
+        theta0 = self.violation(g)
+        self.theta_max = 1e4 * max(1.0, theta0)
+        self.theta_min = 1e-4 * max(1.0, theta0)
+        self.filter: list[tuple[float, float]] = []
+        nu = 0.0
+        mu = 1.0  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
+        d_prev = None
+        if self.nlp.lam_g0 is None and self.m:
+            lam_g = self.least_squares_multipliers(grad, J)
+        self.log_header()
+        kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
+        elastic_streak = 0
+        restorations = 0
+        best_acceptable = None
+        k = 0
+        status = "max_iterations"
+        for k in range(s["max_iter"] + 1):
+            if kkt.max <= s["tol"]:
+                status = "converged"
+                self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
+                break
+            if kkt.max <= s["acceptable_tol"]:
+                best_acceptable = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt)
+            if k == s["max_iter"]:
+                break
+            if time.perf_counter() - t_start > s["time_limit"]:
+                status = "time_limit"
+                break
+            # -- the QP ------------------------------------------------------------------
+            t = time.perf_counter()
+            if self.bfgs is not None:
+                P, hmod = sp.csc_matrix(self.bfgs), Modification("none")
+            else:
+                H = self.hessian(z, lam_g)
+                if not np.all(np.isfinite(H.data)):
+                    status = "hessian_failed"
+                    break
+                H = symmetric_from_upper(H)
+                J_E = J[np.flatnonzero(self.eq)] if self.eq.any() else None
+                try:
+                    P, hmod = self.convexify(H, J_E)
+                except FloatingPointError:
+                    status = "hessian_failed"
+                    break
+                if hmod.method != "none":
+                    self.stats["hessian_modifications"] += 1
+            P = P + mu * sp.identity(self.n, format="csc")
+            self.t_hess += time.perf_counter() - t
+            A = sp.vstack([J, sp.identity(self.n)], format="csc")
+            lz = np.maximum(self.lbz - z, -self.radius)  # a box trust region keeps the QP model honest
+            uz = np.minimum(self.ubz - z, self.radius)
+            l = np.concatenate([self.lbg - g, lz])
+            u = np.concatenate([self.ubg - g, uz])
+            eps = float(np.clip(0.01 * kkt.max, 1e-10, 1e-4))
+            y0 = np.concatenate([lam_g, lam_x])
+            self._mu = mu
+            gmax = max(1.0, float(np.max(np.abs(grad), initial=0.0)))
+            elastic = self.elastic_mode = False  # try the plain QP first at every iteration
+            if not elastic:
+                qp = self.solve_qp(P, grad, A, l, u, d_prev, y0, eps)
+                ymax = float(np.max(np.abs(qp.y))) if qp.ok and np.all(np.isfinite(qp.y)) else math.inf
+                if qp.ok and hmod.rho:
+                    Jd = J @ qp.x
+                    qp.y[:self.m][self.eq] += hmod.rho * Jd[self.eq]
+                if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
+                        and restorations < 3 and self.radius >= 1.0:
+                    if s["verbose"]:
+                        print(f"       restoration phase: QP {qp.status}, |y| = {ymax:.1e}", file=self.out)
+                    restorations += 1
+                    z_r, g_r, rstat = self.restoration(z, g, t_start)
+                    if rstat == "infeasible":
+                        z, g = z_r, g_r
+                        f, _ = self.evaluate(z)
+                        status = "infeasible"
+                        break
+                    if self.violation(g_r) < self.violation(g):
+                        z, g = z_r, g_r
+                        f, _ = self.evaluate(z)
+                        grad, J = self.derivatives(z)
+                        lam_g = self.least_squares_multipliers(grad, J)
+                        lam_x = np.zeros(self.n)
+                        kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
+                        nu = 0.0
+                        continue
+                if (not qp.ok) or ymax > self.Y_BIG * gmax:
+                    if s["verbose"]:
+                        print(f"       elastic mode: QP {qp.status}, |y| = {ymax:.1e}", file=self.out)
+                    if not s["elastic"]:
+                        status = "qp_failed"
+                        break
+                    elastic = self.elastic_mode = True
+            if elastic:
+                self.stats["elastic_iterations"] += 1
+                viol = self.violation(g)
+                nu_e = self.nu_elastic * gmax
+                fres, _, _, lin_inf = self.elastic_qp(P, grad, J, self.lbg - g, self.ubg - g, lz, uz, 1.0,
+                                                      feasibility_only=True)
+                if viol > s["tol"] and fres.ok and lin_inf >= (1 - 1e-6) * viol - 1e-12:
+                    status = "infeasible"
+                    break
+                qp, d_el, y_el, slack = self.elastic_qp(P, grad, J, self.lbg - g, self.ubg - g, lz, uz, nu_e)
+                if not qp.ok:
+                    status = "qp_failed"
+                    break
+                qp.x, qp.y = d_el, y_el
+                # steering (Byrd, Nocedal & Waltz 2008): the step must achieve a fair share of the
+                # reduction in linearised infeasibility that is possible at all, else raise the weight
+                lin_after = self.violation(g + J @ d_el)
+                possible = viol - (lin_inf if fres.ok else 0.0)
+                if possible > 0 and viol - lin_after < 0.1 * possible and self.nu_elastic < 1e8:
+                    self.nu_elastic *= 10.0
+                # leave elastic mode once the linearisation is consistent and the weight is slack
+                if slack <= 1e-9 * (1.0 + viol) and float(np.max(np.abs(y_el[:self.m]), initial=0.0)) < 0.1 * nu_e:
+                    self.elastic_mode = False
+                elastic_streak += 1
+            else:
+                elastic_streak = 0
+            d, y = qp.x, qp.y
+            lam_g_new, lam_x_new = y[:self.m], y[self.m:]
+            dnorm = float(np.max(np.abs(d), initial=0.0))
+            if s["line_search"] == "filter":
+                accepted, trial, alpha = self.filter_search(z, f, g, d, P, grad, A, J, y)
+                nu = 0.0
+            else:
+                accepted, trial, alpha, nu = self.merit_search(z, f, g, d, P, grad, A, J, y, nu, lam_g_new, elastic)
+            if accepted and alpha == 1.0:
+                mu = max(mu * 0.1, 1e-12)
+                if dnorm >= 0.9 * self.radius:
+                    self.radius = min(2.0 * self.radius, 1e6)
+            elif accepted:
+                self.radius = max(alpha * dnorm, 1e-6)
+                if alpha < 0.1:
+                    mu = min(mu * 10.0, 1e8)
+            if not accepted and self.radius > 1e-6:
+                self.radius = max(0.1 * min(self.radius, dnorm), 1e-6)  # retry with a smaller model region
+                self.stats["trust_region_reductions"] = self.stats.get("trust_region_reductions", 0) + 1
+                continue
+            if not accepted:
+                if kkt.max <= s["acceptable_tol"]:
+                    status = "acceptable"
+                else:
+                    status = "line_search_failed"
+                break
+            z_old, grad_old, J_old = z, grad, J
+            z, f, g = trial
+            lam_g, lam_x = lam_g_new, lam_x_new
+            grad, J = self.derivatives(z)
+            if self.bfgs is not None:
+                self.bfgs_update(z - z_old, grad + J.T @ lam_g - (grad_old + J_old.T @ lam_g))
+            d_prev = d
+            kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
+            self.log(k, f, kkt, dnorm, alpha, f + nu * self.violation(g), qp, hmod, elastic)
+            if elastic_streak > 100:
+                status = "infeasible"
+                break
+        if status in ("max_iterations", "time_limit", "line_search_failed") and best_acceptable is not None \
+                and best_acceptable[5].max < kkt.max:
+            z, f, g, lam_g, lam_x, kkt = best_acceptable
+            status = "acceptable"
+        return self.result(z, f, g, lam_g, lam_x, status, k, t_start, kkt=kkt)
+
+    def restoration(self, z, g, t_start):
+        """Levenberg–Marquardt on the constraint violation within the bounds (a feasibility phase).
+
+        Minimises ``1/2 |r(z)|^2`` with ``r = g - clip(g, lbg, ubg)`` by steps
+        ``min 1/2 d'(J_r'J_r + mu I)d + (J_r'r)'d`` s.t. the variable bounds, ``mu`` adapted by
+        the gain ratio (Nielsen 1999).  Returns ``(z, g, status)`` with status "feasible",
+        "infeasible" (a stationary point of the violation that is not feasible) or "stalled".
+        """
+        self.stats["restoration_phases"] = self.stats.get("restoration_phases", 0) + 1
+        mu, nu_gain = 1e-3, 2.0
+        backend = None
+        for it in range(200):
+            r = g - np.clip(g, self.lbg, self.ubg)
+            theta = 0.5 * float(r @ r)
+            if float(np.max(np.abs(r), initial=0.0)) <= 0.1 * self.s["tol"]:
+                return z, g, "feasible"
+            if time.perf_counter() - t_start > self.s["time_limit"]:
+                return z, g, "stalled"
+            _, J = self.derivatives(z)
+            active = np.flatnonzero(r != 0.0)
+            Jr = sp.csr_matrix(J)[active]
+            ra = r[active]
+            gradth = Jr.T @ ra
+            if float(np.max(np.abs(gradth), initial=0.0)) <= 1e-10 * max(1.0, np.sqrt(2 * theta)):
+                return z, g, "infeasible"
+            JtJ = sp.csc_matrix(Jr.T @ Jr)
+            scale = max(float(abs(JtJ).max()) if JtJ.nnz else 1.0, 1e-300)
+            P = JtJ + mu * scale * sp.identity(self.n, format="csc")
+            if backend is None:
+                patt = sp.csc_matrix(abs(self.J_pattern.T @ self.J_pattern)) + sp.identity(self.n)
+                backend = OSQPBackend(patt, sp.identity(self.n, format="csc"), max_iter=self.s["qp_max_iter"])
+            res = self.solve_qp(P, gradth, sp.identity(self.n, format="csc"), self.lbz - z, self.ubz - z,
+                                None, None, 1e-10, backend=backend)
+            if not (res.ok and np.all(np.isfinite(res.x))):
+                return z, g, "stalled"
+            d = res.x
+            lin = ra + Jr @ d
+            pred = theta - 0.5 * float(lin @ lin)
+            zt = np.clip(z + d, self.lbz, self.ubz)
+            ft, gt = self.evaluate(zt)
+            if np.isfinite(ft) and np.all(np.isfinite(gt)):
+                rt = gt - np.clip(gt, self.lbg, self.ubg)
+                actual = theta - 0.5 * float(rt @ rt)
+            else:
+                actual = -np.inf
+            ratio = actual / pred if pred > 0 else -1.0
+            if ratio > 1e-4:
+                z, g = zt, gt
+                mu *= max(1 / 3, 1 - (2 * ratio - 1) ** 3)
+                nu_gain = 2.0
+            else:
+                mu *= nu_gain
+                nu_gain *= 2.0
+                if mu > 1e12:
+                    return z, g, "stalled"
+            if self.s["verbose"]:
+                print(f"    restoration {it:3d}: |r|_inf {np.max(np.abs(r)):.2e}  mu {mu:.1e}  ratio {ratio:+.2f}",
+                      file=self.out, flush=True)
+        return z, g, "stalled"
+
+    def least_squares_multipliers(self, grad, J):
+        """``argmin |grad f + J' lam|`` (N&W Eq. 18.21), the usual first multiplier estimate."""
+        from scipy.sparse.linalg import splu
+
+        K = sp.csc_matrix(J @ J.T + 1e-8 * sp.identity(self.m))
+        try:
+            lam = splu(K).solve(-(J @ grad))
+        except RuntimeError:
+            return np.zeros(self.m)
+        return lam if np.all(np.isfinite(lam)) else np.zeros(self.m)
+
+    def merit_search(self, z, f, g, d, P, grad, A, J, y, nu, lam_g_new, elastic):
+        """Armijo backtracking on the l1 merit ``f + nu |c|_1`` (N&W Alg. 18.3, penalty Eq. 18.36)."""
+        s = self.s
+        # -- merit function and penalty (N&W Eq. 18.36) ----------------------------------
+        viol = self.violation(g)
+        dPd = float(d @ (P @ d))
+        gd = float(grad @ d)
+        nu_need = float(np.max(np.abs(lam_g_new), initial=0.0))
+        if viol > 0:
+            nu_need = max(nu_need, (gd + 0.5 * dPd) / ((1 - self.RHO_PENALTY) * viol))
+        if nu < nu_need:
+            nu = 1.1 * nu_need + 1e-8
+        elif not elastic and nu > 10 * nu_need:
+            # let a penalty inflated by an early (e.g. elastic) phase come back down, slowly,
+            # so it does not freeze the iteration by the Maratos effect later on
+            nu = max(0.5 * nu, 1.1 * nu_need + 1e-8)
+        phi0 = f + nu * viol
+        D = gd - nu * viol
+        # -- line search with second-order correction --------------------------------------
+        alpha, accepted, trial = 1.0, False, None
+        tol_round = 10 * np.finfo(float).eps * max(1.0, abs(phi0))
+        dnorm = float(np.max(np.abs(d), initial=0.0))
+        tried_soc = not s["second_order_correction"]
+        while alpha >= self.ALPHA_MIN:
+            zt = np.clip(z + alpha * d, self.lbz, self.ubz)
+            ft, gt = self.evaluate(zt)
+            if math.isfinite(ft) and np.all(np.isfinite(gt)):
+                phit = ft + nu * self.violation(gt)
+                if phit <= phi0 + self.ETA * alpha * min(D, 0.0) + tol_round:
+                    accepted, trial = True, (zt, ft, gt)
+                    break
+                if alpha == 1.0 and not tried_soc and viol + self.violation(gt) > 0:
+                    tried_soc = True
+                    soc = self.second_order_correction(P, grad, A, J, z, d, gt, y)
+                    if soc is not None:
+                        zs = np.clip(z + soc, self.lbz, self.ubz)
+                        fs, gs = self.evaluate(zs)
+                        if math.isfinite(fs) and np.all(np.isfinite(gs)) and \
+                                fs + nu * self.violation(gs) <= phi0 + self.ETA * min(D, 0.0) + tol_round:
+                            self.stats["second_order_corrections"] += 1
+                            accepted, trial = True, (zs, fs, gs)
+                            break
+            self.stats["backtracks"] += 1
+            alpha *= 0.5
+        return accepted, trial, alpha, nu
+
+    def filter_search(self, z, f, g, d, P, grad, A, J, y):
+        """Backtracking filter line search (Wächter & Biegler 2005, SIAM J. Optim. 16, Alg. A).
+
+        A trial point is accepted if the filter accepts it and it either decreases the violation
+        ``theta`` or the objective sufficiently (h-type, which augments the filter) or, when the
+        switching condition holds at an almost feasible point, satisfies Armijo on ``f`` (f-type).
+        """
+        g_th, g_f, s_th, s_f = 1e-5, 1e-5, 1.1, 2.3
+        theta = self.violation(g)
+        gd = float(grad @ d)
+        tol_round = 10 * np.finfo(float).eps * max(1.0, abs(f))
+        alpha, tried_soc = 1.0, not self.s["second_order_correction"]
+        while alpha >= self.ALPHA_MIN:
+            zt = np.clip(z + alpha * d, self.lbz, self.ubz)
+            ft, gt = self.evaluate(zt)
+            if math.isfinite(ft) and np.all(np.isfinite(gt)):
+                tht = self.violation(gt)
+                kind = self.filter_test(theta, f, tht, ft, alpha, gd, g_th, g_f, s_th, s_f, tol_round)
+                if kind:
+                    if kind == "h":
+                        self.filter.append(((1 - g_th) * theta, f - g_f * theta))
+                    return True, (zt, ft, gt), alpha
+                if alpha == 1.0 and not tried_soc and tht >= theta and tht > 0:
+                    tried_soc = True
+                    soc = self.second_order_correction(P, grad, A, J, z, d, gt, y)
+                    if soc is not None:
+                        zs = np.clip(z + soc, self.lbz, self.ubz)
+                        fs, gs = self.evaluate(zs)
+                        if math.isfinite(fs) and np.all(np.isfinite(gs)):
+                            kind = self.filter_test(theta, f, self.violation(gs), fs, 1.0, gd, g_th, g_f, s_th,
+                                                    s_f, tol_round)
+                            if kind:
+                                self.stats["second_order_corrections"] += 1
+                                if kind == "h":
+                                    self.filter.append(((1 - g_th) * theta, f - g_f * theta))
+                                return True, (zs, fs, gs), 1.0
+            self.stats["backtracks"] += 1
+            alpha *= 0.5
+        return False, None, alpha
+
+    def filter_test(self, theta, f, tht, ft, alpha, gd, g_th, g_f, s_th, s_f, tol_round):
+        """'f' (Armijo step), 'h' (filter step) or '' (rejected)."""
+        if tht > self.theta_max:
+            return ""
+        for th_j, f_j in self.filter:
+            if tht >= th_j and ft >= f_j + tol_round:
+                return ""
+        m = alpha * gd
+        switching = gd < 0 and (-m) ** s_f * alpha ** (1 - s_f) > theta ** s_th
+        if switching and theta <= self.theta_min:
+            return "f" if ft <= f + self.ETA * m + tol_round else ""
+        if tht <= (1 - g_th) * theta or ft <= f - g_f * theta + tol_round:
+            return "h"
+        return ""
+
+    def second_order_correction(self, P, grad, A, J, z, d, g_trial, y):
+        """Re-solve the QP with the constraints re-linearised at ``z + d`` (N&W Eq. 18.51)."""
+        Jd = J @ d
+        l = np.concatenate([self.lbg - g_trial + Jd, self.lbz - z])
+        u = np.concatenate([self.ubg - g_trial + Jd, self.ubz - z])
+        res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9)
+        return res.x if res.ok and np.all(np.isfinite(res.x)) else None
+
+    def bfgs_update(self, s_vec, y_vec):
+        """Powell-damped BFGS update (N&W Procedure 18.2)."""
+        B = self.bfgs
+        Bs = B @ s_vec
+        sBs = float(s_vec @ Bs)
+        sy = float(s_vec @ y_vec)
+        if sBs <= 1e-14:
+            return
+        theta = 1.0 if sy >= 0.2 * sBs else 0.8 * sBs / (sBs - sy)
+        r = theta * y_vec + (1 - theta) * Bs
+        self.bfgs = B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / float(s_vec @ r)
+
+    def result(self, z, f, g, lam_g, lam_x, code, iterations, t_start, kkt=None, extra="") -> NLPResult:
+        status = STATUS_MAP[code]
+        wall = time.perf_counter() - t_start
+        msg = f"SQP: {MESSAGES[code]}{extra}; {ADVICE[status]}"
+        stats = dict(self.stats)
+        stats.update({
+            "solve_time": wall,
+            "function_evaluation_time": self.t_eval,
+            "qp_time": self.t_qp,
+            "hessian_modification_time": self.t_hess,
+            "solver_internal_time": max(wall - self.t_eval, 0.0),
+            "history": self.history,
+            "kkt": kkt.as_dict() if kkt is not None else None,
+            "native_status": code,
+        })
+        return NLPResult(z=np.asarray(z, float), f=float(f), g=np.asarray(g, float), lam_g=np.asarray(lam_g, float),
+                         lam_x=np.asarray(lam_x, float), status=status, message=msg, iterations=int(iterations),
+                         native_status=code, stats=stats)
+
+
+__all__ = ["SQP", "STATUS_MAP", "UnknownNameError"]

@@ -1,0 +1,50 @@
+"""Small sparse-matrix helpers between CasADi and scipy."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+
+def casadi_to_scipy(M: ca.DM) -> sp.csc_matrix:
+    """A CasADi DM as a scipy CSC matrix with the same structural pattern."""
+    s = M.sparsity()
+    return sp.csc_matrix((np.asarray(M.nonzeros(), dtype=float), np.asarray(s.row()), np.asarray(s.colind())),
+                         shape=M.shape)
+
+
+def pattern_of(s: ca.Sparsity) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+    """(row indices, column pointers, shape) of a CasADi sparsity."""
+    return np.asarray(s.row()), np.asarray(s.colind()), (s.size1(), s.size2())
+
+
+class FixedPattern:
+    """Scatter the entries of matrices whose pattern is a subset of a fixed CSC pattern.
+
+    OSQP is set up once on a fixed sparsity and then given new values in that pattern's order.
+    """
+
+    def __init__(self, pattern: sp.spmatrix):
+        p = sp.csc_matrix(pattern)
+        p.sum_duplicates()
+        p.sort_indices()
+        self.shape = p.shape
+        self.indices, self.indptr = p.indices.copy(), p.indptr.copy()
+        cols = np.repeat(np.arange(p.shape[1]), np.diff(p.indptr))
+        self.keys = cols.astype(np.int64) * p.shape[0] + p.indices
+        self.nnz = self.keys.size
+
+    def values(self, M: sp.spmatrix) -> np.ndarray:
+        """Values of ``M`` in the pattern's order (entries outside the pattern are an error)."""
+        coo = sp.coo_matrix(M)
+        keys = coo.col.astype(np.int64) * self.shape[0] + coo.row
+        pos = np.searchsorted(self.keys, keys)
+        pos = np.minimum(pos, self.nnz - 1)
+        if coo.nnz and not np.all(self.keys[pos] == keys):
+            raise ValueError("matrix has entries outside the fixed sparsity pattern")
+        out = np.zeros(self.nnz)
+        np.add.at(out, pos, coo.data)
+        return out
+
+    def matrix(self, values: np.ndarray) -> sp.csc_matrix:
+        return sp.csc_matrix((values, self.indices, self.indptr), shape=self.shape)
