@@ -180,20 +180,34 @@ class _Run:
 
     # -- QP -----------------------------------------------------------------------
     def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None) -> QPResult:
+        """OSQP (or cvxpy) then our polish.  With the polish on, OSQP only has to find the active
+        set, so it starts at a loose tolerance and is tightened (warm-started) only if the polish
+        fails — the inexact-SQP economy that makes first-order QP solvers usable here."""
         backend = backend or self.backend
         t = time.perf_counter()
-        res = backend.solve(P, q, A, l, u, x0=x0, y0=y0, eps=eps)
-        self.stats["qp_iterations"] += res.iterations
-        if np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y)):
-            res.residual = qp_residual(P, q, A, l, u, res.x, res.y)
-        if self.s["polish"] and res.status in ("solved", "solved_inaccurate", "max_iterations") \
-                and np.all(np.isfinite(res.x)):
+        polish = self.s["polish"]
+        tol = max(eps, 1e-3) if polish else eps
+        iterations = 0
+        for attempt in range(3):
+            res = backend.solve(P, q, A, l, u, x0=x0, y0=y0, eps=tol)
+            iterations += res.iterations
+            finite = np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.y))
+            if finite:
+                res.residual = qp_residual(P, q, A, l, u, res.x, res.y)
+            if not (polish and finite and res.status in ("solved", "solved_inaccurate", "max_iterations")):
+                break
             self.stats["polish_attempts"] += 1
-            pol = active_set_polish(P, q, A, l, u, res.x, res.y)
-            if pol is not None and pol.residual <= res.residual:
+            pol = active_set_polish(P, q, A, l, u, res.x, res.y, max_iter=15)
+            if pol is not None and pol.residual <= max(res.residual, 1e-9 * (1 + float(np.max(np.abs(q))))):
                 self.stats["polish_successes"] += 1
-                pol.iterations = res.iterations
                 res = pol
+                break
+            if tol <= eps:
+                break
+            tol = max(tol * 1e-2, min(eps, 1e-7))
+            x0, y0 = res.x, res.y
+        res.iterations = iterations
+        self.stats["qp_iterations"] += iterations
         self.t_qp += time.perf_counter() - t
         return res
 
@@ -259,7 +273,7 @@ class _Run:
                                      "(division by zero, sqrt or log of a negative number) or give a better guess=")
         grad, J = self.derivatives(z)
         theta0 = self.violation(g)
-        self.theta_max = 1e4 * max(1.0, theta0)
+        self.theta_max = 10.0 * max(0.1, theta0)  # tighter than IPOPT's 1e4: SQP steps are not damped by a barrier
         self.theta_min = 1e-4 * max(1.0, theta0)
         self.filter: list[tuple[float, float]] = []
         nu = 0.0
