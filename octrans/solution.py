@@ -36,6 +36,7 @@ class Solution:
     metadata: dict[str, Any] = field(default_factory=dict)
     _ocp: Any = field(default=None, repr=False, compare=False)
     nlp_result: Any = field(default=None, repr=False, compare=False)
+    _nlp: Any = field(default=None, repr=False, compare=False)
 
     # -- construction ------------------------------------------------------------
     @classmethod
@@ -66,6 +67,7 @@ class Solution:
             metadata={"transcription_config": transcription.describe()},
             _ocp=ocp,
             nlp_result=result,
+            _nlp=nlp,
         )
 
     # -- time ------------------------------------------------------------------------
@@ -114,6 +116,15 @@ class Solution:
                 arcs.append((float(self.t[start]), float(self.t[k - 1]), float(H.max() - H.min())))
                 start = k
         return arcs
+
+    def kkt_residuals(self):
+        """Scaled KKT residuals of the NLP solution (:mod:`octrans.kkt`), the same for every solver."""
+        from .kkt import nlp_kkt
+
+        if self._nlp is None or self.nlp_result is None:
+            raise ValueError("KKT residuals need the NLP: not available on a loaded solution")
+        r = self.nlp_result
+        return nlp_kkt(self._nlp, r.z, r.lam_g, r.lam_x)
 
     # -- dense output ------------------------------------------------------------------
     def _scheme(self):

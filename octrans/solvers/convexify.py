@@ -92,6 +92,14 @@ class Convexifier:
         self.last_shift = 0.0
         self.last_rho = 0.0
 
+    def block_pattern(self) -> sp.csc_matrix:
+        """Pattern of the dense diagonal blocks the block modification may fill (empty otherwise)."""
+        if self.blocks is None:
+            return sp.csc_matrix((self.n, self.n))
+        rows = np.concatenate([np.repeat(b, b.size) for b in self.blocks])
+        cols = np.concatenate([np.tile(b, b.size) for b in self.blocks])
+        return sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(self.n, self.n))
+
     def __call__(self, H: sp.spmatrix, J_eq: sp.spmatrix | None = None) -> tuple[sp.csc_matrix, Modification]:
         """``(P, modification)`` with ``P`` symmetric positive definite (full, not triangular)."""
         H = sp.csc_matrix(H)
@@ -121,13 +129,14 @@ class Convexifier:
         else:
             rho = 0.0
             base = H
-        tau = max(self.last_shift / 4, 1e-4 * scale)
+        tau = self.last_shift / 4 if self.last_shift else 1e-4 * scale  # Wächter & Biegler 2006, Sec. 3.1
+        tau = max(tau, 1e-12 * scale)
         for _ in range(40):
             M = base + (tau + delta) * eye
             if is_positive_definite(M):
                 self.last_shift = tau
                 return M, Modification("shift", rho=rho, shift=tau)
-            tau *= 10
+            tau *= 10 if self.last_shift else 100
         raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
 
     def _blocks(self, H: sp.csc_matrix, delta: float):

@@ -106,7 +106,9 @@ class OSQPBackend:
 
     name = "osqp"
 
-    def __init__(self, P_pattern: sp.spmatrix, A_pattern: sp.spmatrix, max_iter: int = 20000, verbose: bool = False):
+    def __init__(self, P_pattern: sp.spmatrix, A_pattern: sp.spmatrix, max_iter: int = 20000, verbose: bool = False,
+                 polishing: bool = True):
+        self.polishing = polishing
         self.P_fixed = FixedPattern(sp.triu(P_pattern))
         self.A_fixed = FixedPattern(A_pattern)
         self.max_iter = max_iter
@@ -122,7 +124,7 @@ class OSQPBackend:
         if self.solver is None:
             self.solver = osqp.OSQP()
             self.solver.setup(self.P_fixed.matrix(Px), q, self.A_fixed.matrix(Ax), l, u, verbose=self.verbose,
-                              eps_abs=eps, eps_rel=eps, max_iter=self.max_iter, polishing=True,
+                              eps_abs=eps, eps_rel=eps, max_iter=self.max_iter, polishing=self.polishing,
                               polish_refine_iter=5, warm_starting=True, adaptive_rho=True,
                               eps_prim_inf=1e-9, eps_dual_inf=1e-9)
         else:
@@ -130,7 +132,7 @@ class OSQPBackend:
             self.solver.update_settings(eps_abs=eps, eps_rel=eps)
         if x0 is not None:
             self.solver.warm_start(x=x0, y=y0)
-        res = self.solver.solve()
+        res = self.solver.solve(raise_error=False)
         status = {
             "solved": "solved",
             "solved inaccurate": "solved_inaccurate",

@@ -134,8 +134,9 @@ class _Run:
         self.A_pattern = sp.vstack([self.J_pattern, sp.identity(self.n)], format="csc")
         J_E = self.J_pattern[np.flatnonzero(self.eq)]
         Hs = symmetric_from_upper(self.H_pattern)
-        self.P_pattern = sp.triu(abs(Hs) + abs(J_E.T @ J_E) + sp.identity(self.n), format="csc")
         self.convexify = Convexifier(self.H_pattern)
+        self.P_pattern = sp.triu(abs(Hs) + abs(J_E.T @ J_E) + sp.identity(self.n) + self.convexify.block_pattern(),
+                                 format="csc")
         self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
                         if settings["qp_solver"] == "osqp" else CvxpyBackend(settings["cvxpy_solver"]))
         self.elastic_backend = None
@@ -302,6 +303,7 @@ class _Run:
                 break
             # -- the QP ------------------------------------------------------------------
             t = time.perf_counter()
+            act = np.zeros(0, dtype=int)
             if self.bfgs is not None:
                 P, hmod = sp.csc_matrix(self.bfgs), Modification("none")
             else:
@@ -310,7 +312,16 @@ class _Run:
                     status = "hessian_failed"
                     break
                 H = symmetric_from_upper(H)
-                J_E = J[np.flatnonzero(self.eq)] if self.eq.any() else None
+                # rows the augmented-Lagrangian convexification may use: the equalities and the
+                # variable bounds active at the current multipliers (constant on the QP's face)
+                with np.errstate(invalid="ignore"):
+                    at_bound = (z <= self.lbz + 1e-9 * (1 + np.abs(self.lbz))) | \
+                               (z >= self.ubz - 1e-9 * (1 + np.abs(self.ubz)))
+                act = np.flatnonzero((lam_x != 0) & at_bound)
+                rows = [J[np.flatnonzero(self.eq)]] if self.eq.any() else []
+                if act.size:
+                    rows.append(sp.csr_matrix((np.ones(act.size), (np.arange(act.size), act)), shape=(act.size, self.n)))
+                J_E = sp.vstack(rows, format="csr") if rows else None
                 try:
                     P, hmod = self.convexify(H, J_E)
                 except FloatingPointError:
@@ -336,6 +347,11 @@ class _Run:
                 if qp.ok and hmod.rho:
                     Jd = J @ qp.x
                     qp.y[:self.m][self.eq] += hmod.rho * Jd[self.eq]
+                    if act.size:  # the bound term is exact only where the bound stayed active
+                        with np.errstate(invalid="ignore"):
+                            still = (qp.x[act] <= lz[act] + 1e-12 * (1 + abs(lz[act]))) | \
+                                    (qp.x[act] >= uz[act] - 1e-12 * (1 + abs(uz[act])))
+                        qp.y[self.m + act[still]] += hmod.rho * qp.x[act[still]]
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
                         and restorations < 3 and self.radius >= 1.0:
                     if s["verbose"]:
@@ -463,7 +479,8 @@ class _Run:
             P = JtJ + mu * scale * sp.identity(self.n, format="csc")
             if backend is None:
                 patt = sp.csc_matrix(abs(self.J_pattern.T @ self.J_pattern)) + sp.identity(self.n)
-                backend = OSQPBackend(patt, sp.identity(self.n, format="csc"), max_iter=self.s["qp_max_iter"])
+                backend = OSQPBackend(patt, sp.identity(self.n, format="csc"), max_iter=self.s["qp_max_iter"],
+                                      polishing=False)
             res = self.solve_qp(P, gradth, sp.identity(self.n, format="csc"), self.lbz - z, self.ubz - z,
                                 None, None, 1e-10, backend=backend)
             if not (res.ok and np.all(np.isfinite(res.x))):

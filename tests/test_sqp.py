@@ -1,0 +1,171 @@
+"""Our SQP and its parts, against independently known answers."""
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import octrans as oc
+from octrans.nlp import NLP, Layout
+from octrans.solvers.convexify import Convexifier, is_positive_definite
+from octrans.solvers.qp import INF, OSQPBackend, active_set_polish, qp_residual
+from octrans.solvers.sqp import SQP
+
+
+def hs071(**options):
+    """Hock & Schittkowski problem 71; optimum f* = 17.0140173 (HS 1981, p. 92)."""
+    z = ca.MX.sym("z", 4)
+    f = z[0] * z[3] * (z[0] + z[1] + z[2]) + z[2]
+    g = ca.vertcat(z[0] * z[1] * z[2] * z[3], ca.sumsqr(z))
+    V, C = Layout(), Layout()
+    V.add("z", (4, 1))
+    C.add("g", (2, 1))
+    return NLP(z, f, g, np.ones(4), 5 * np.ones(4), np.array([25.0, 40.0]), np.array([np.inf, 40.0]),
+               np.array([1.0, 5.0, 5.0, 1.0]), V, C)
+
+
+HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
+
+
+@pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"qp_solver": "cvxpy"}])
+def test_hs071(options):
+    res = SQP(**options).solve(hs071())
+    assert res.status == oc.Status.OPTIMAL, res.message
+    assert res.f == pytest.approx(17.0140173, rel=1e-7)
+    np.testing.assert_allclose(res.z, HS071_X, rtol=1e-6)
+    # active bound x1 >= 1: negative multiplier (CasADi's sign); product constraint active at lower bound
+    assert res.lam_x[0] < 0 and res.lam_g[0] < 0
+
+
+def test_convexify_block_diagonal_eigenvalues():
+    rng = np.random.default_rng(1)
+    blocks = []
+    for _ in range(20):
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        w = np.array([-2.0, 0.5, 3.0])
+        blocks.append((Q * w) @ Q.T)
+    H = sp.block_diag(blocks, format="csc")
+    P, mod = Convexifier(sp.triu(H))(H)
+    assert mod.method == "blocks" and mod.clipped == 20
+    for k in range(20):
+        ev = np.linalg.eigvalsh(P[3 * k:3 * k + 3, 3 * k:3 * k + 3].toarray())
+        np.testing.assert_allclose(np.sort(ev), [0.5, 2.0, 3.0], rtol=1e-10)  # negative ones flipped
+
+
+def test_convexify_coupled_uses_augmented_lagrangian_then_shift():
+    n = 500
+    H = sp.diags([np.r_[np.ones(n - 1), -1.0], 0.3 * np.ones(n - 1)], [0, 1], format="csc")
+    H = H + sp.triu(H, 1).T
+    assert not is_positive_definite(H)
+    J = sp.csr_matrix(([1.0], ([0], [n - 1])), shape=(1, n))  # constrains the negative direction
+    conv = Convexifier(sp.triu(H))
+    P, mod = conv(H, J)
+    assert mod.method == "rho" and is_positive_definite(P)
+    P2, mod2 = Convexifier(sp.triu(H))(H, None)
+    assert mod2.method == "shift" and is_positive_definite(P2)
+    assert np.linalg.eigvalsh(P2.toarray()).min() > 0
+
+
+def _random_qp(seed, n=40, m_eq=10, m_in=30):
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, n))
+    P = sp.csc_matrix(M @ M.T / n + 0.1 * np.eye(n))
+    q = rng.normal(size=n)
+    A = sp.csc_matrix(rng.normal(size=(m_eq + m_in, n)))
+    b = A @ rng.uniform(-0.2, 0.2, size=n)  # feasible by construction
+    l = np.r_[b[:m_eq], -INF * np.ones(m_in)]
+    u = np.r_[b[:m_eq], b[m_eq:] + 0.1]
+    A = sp.vstack([A, sp.identity(n)], format="csc")
+    l = np.r_[l, -0.3 * np.ones(n)]
+    u = np.r_[u, 0.3 * np.ones(n)]
+    return P, q, A, l, u
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_polish_matches_a_dense_direct_solve(seed):
+    """OSQP at a loose tolerance + our polish == an interior-point solve by cvxpy/Clarabel."""
+    import cvxpy as cp
+
+    P, q, A, l, u = _random_qp(seed)
+    backend = OSQPBackend(P, A, polishing=False)  # our polish alone
+    rough = backend.solve(P, q, A, l, u, eps=1e-4)
+    assert rough.ok
+    pol = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15)
+    assert pol is not None and pol.polished
+    x = cp.Variable(q.size)
+    fin_l, fin_u = l > -INF, u < INF
+    prob = cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x),
+                      [A[fin_l] @ x >= l[fin_l], A[fin_u] @ x <= u[fin_u]])
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    np.testing.assert_allclose(pol.x, x.value, atol=1e-7)
+    assert pol.residual < 1e-9 < qp_residual(P, q, A, l, u, rough.x, rough.y)
+
+
+def test_elastic_qp_on_inconsistent_linearisation():
+    """z1 = 1 and z1 = 2 linearised: the elastic QP splits the difference, total slack 1."""
+    z = ca.MX.sym("z", 2)
+    V, C = Layout(), Layout()
+    V.add("z", (2, 1))
+    C.add("g", (2, 1))
+    nlp = NLP(z, ca.sumsqr(z), ca.vertcat(z[0], z[0]), -10 * np.ones(2), 10 * np.ones(2),
+              np.array([1.0, 2.0]), np.array([1.0, 2.0]), np.zeros(2), V, C)
+    from octrans.solvers.sqp import _Run
+
+    run = _Run(nlp, SQP().settings)
+    J = sp.csr_matrix(np.array([[1.0, 0.0], [1.0, 0.0]]))
+    P = sp.identity(2, format="csc")
+    res, d, y, slack = run.elastic_qp(P, np.zeros(2), J, nlp.lbg, nlp.ubg, -10 * np.ones(2), 10 * np.ones(2), 100.0)
+    assert res.ok
+    assert slack == pytest.approx(1.0, abs=1e-6)
+    assert 1.0 - 1e-6 <= d[0] <= 2.0 + 1e-6
+    # and the full solve reports the contradiction as infeasible
+    out = SQP().solve(nlp)
+    assert out.status == oc.Status.INFEASIBLE
+
+
+@pytest.mark.parametrize("scheme, nodes", [("trapezoidal", 40), ("hermite-simpson", 40), ("hermite-simpson", 200)])
+def test_brachistochrone_matches_ipopt(scheme, nodes):
+    p = oc.problem("brachistochrone")
+    ip = oc.solve(p, scheme, nodes=nodes, solver="ipopt")
+    sq = oc.solve(p, scheme, nodes=nodes, solver="sqp")
+    assert sq.success, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+    k_sq, k_ip = sq.kkt_residuals(), ip.kkt_residuals()
+    assert k_sq.max <= max(k_ip.max, 1e-8)
+    for key in ("qp_iterations", "polish_successes", "backtracks", "second_order_corrections",
+                "elastic_iterations", "function_evaluation_time", "qp_time"):
+        assert key in sq.stats
+
+
+def test_contradictory_problem_is_infeasible_quickly():
+    p = oc.Problem("impossible")
+    x = p.state("x", initial=0.0, final=10.0)
+    v = p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-1, 1))
+    p.final_time(guess=0.5, bounds=(0.1, 1.0))
+    p.dynamics({x: v, v: u})
+    p.minimize(p.tf)
+    t = time.perf_counter()
+    sol = oc.solve(p, "trapezoidal", nodes=20, solver="sqp")
+    assert time.perf_counter() - t < 30
+    assert sol.status == oc.Status.INFEASIBLE
+    assert "contradictory" in sol.message
+
+
+def test_nan_at_the_guess_is_a_clear_status():
+    p = oc.Problem("nan")
+    x = p.state("x", initial=0.0, final=1.0)
+    u = p.control("u", bounds=(-1, 1))
+    p.final_time(1.0)
+    p.dynamics({x: np.sqrt(x - 2.0) + u})  # sqrt of a negative number at the guess
+    sol = oc.solve(p, "trapezoidal", nodes=10, solver="sqp")
+    assert sol.status == oc.Status.NUMERICAL_ERROR
+    assert "NaN" in sol.message and "guess" in sol.message
+
+
+def test_unknown_sqp_option():
+    with pytest.raises(oc.UnknownNameError, match="option for solver 'sqp' 'maxiter'"):
+        oc.solve(oc.problem("brachistochrone"), nodes=10, solver="sqp", solver_options={"maxiter": 3})
+    with pytest.raises(oc.DefinitionError, match="hessian"):
+        SQP(hessian="newton")
