@@ -71,6 +71,13 @@ class Layout:
             out[b.slice] = (np.broadcast_to(np.asarray(val, dtype=float), b.shape) / b.scale).ravel(order="F")
         return out
 
+    def scale_vector(self) -> np.ndarray:
+        """The scale of every entry of the flat vector (user units = scaled value * scale)."""
+        out = np.ones(self.size)
+        for b in self.blocks.values():
+            out[b.slice] = np.asarray(b.scale, dtype=float).ravel(order="F")
+        return out
+
     def symbolic(self, z: ca.MX, name: str) -> ca.MX:
         """Block ``name`` of the symbolic vector ``z`` reshaped and in user units."""
         b = self.blocks[name]

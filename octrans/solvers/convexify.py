@@ -118,7 +118,7 @@ class Convexifier:
             rho0 = scale / jscale
             start = max(rho0, self.last_rho / 10) if self.last_rho else rho0
             rho = start
-            while rho <= 1e6 * rho0:
+            while rho <= 1e10 * rho0:  # near-singular reduced Hessians (bang-bang problems) need a large rho
                 M = H + rho * JtJ + delta * eye
                 if is_positive_definite(M):
                     self.last_rho = rho

@@ -179,7 +179,9 @@ class LocalCollocation(Transcription):
             "interval_function": F,
             "equality_constraints": int(np.sum(lbg == ubg)),
         }
-        return NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, C, info)
+        nlp = NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, C, info)
+        transfer_multipliers(nlp, guess)
+        return nlp
 
     def _guess(self, ocp: OCP, guess) -> dict[str, np.ndarray]:
         tau = self.tau
@@ -281,6 +283,26 @@ class LocalCollocation(Transcription):
         phi = ca.SX.sym("phi", ocp.nq)
         lag = ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)
         return ca.Function("dl", ins + [mu, phi], [ca.gradient(lag, ins[0]), ca.gradient(lag, ins[2])])
+
+
+def transfer_multipliers(nlp: NLP, guess) -> None:
+    """Start from a previous solution's multipliers when it was solved on the same NLP layout.
+
+    Scaled multipliers are rescaled to the new scaling (``lam_user = lam_scaled / scale``), so a
+    re-solve after a small change of a parameter starts from the old dual point too.
+    """
+    old = getattr(guess, "_nlp", None)
+    res = getattr(guess, "nlp_result", None)
+    if old is None or res is None or res.lam_g is None or not guess.success:
+        return
+    same = (old.n == nlp.n and old.m == nlp.m and old.info.get("transcription") == nlp.info.get("transcription")
+            and np.array_equal(old.info.get("tau"), nlp.info.get("tau")))
+    if not same:
+        return
+    nlp.lam_g0 = np.asarray(res.lam_g) * nlp.constraints.scale_vector() / old.constraints.scale_vector()
+    nlp.lam_x0 = np.asarray(res.lam_x) * nlp.variables.scale_vector() / old.variables.scale_vector()
+    z_old = np.asarray(res.z) * old.variables.scale_vector() / nlp.variables.scale_vector()
+    nlp.z0 = np.clip(z_old, nlp.lbz, nlp.ubz)
 
 
 def interval_index(t_nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
