@@ -62,6 +62,12 @@ def cmd_reproduce(args) -> int:
                      solver=args.solver, verbose=not args.quiet)
 
 
+def cmd_compare(args) -> int:
+    from .compare import main_args
+
+    return main_args(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="octrans", description="Optimal control by direct transcription.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -88,6 +94,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
     p.add_argument("--solver", default="ipopt")
     p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("compare", help="schemes x solvers x meshes on a problem, against a reference")
+    p.add_argument("problem")
+    p.add_argument("--transcriptions", default="trapezoidal,hermite-simpson,lgr")
+    p.add_argument("--solvers", default="ipopt")
+    p.add_argument("--nodes", default="10,20,40,80", help="comma-separated node counts")
+    p.add_argument("--degree", type=int, default=8, help="degree of the pseudospectral segments")
+    p.add_argument("--param", "-p", type=_param, action="append", help="problem parameter NAME=VALUE")
+    p.add_argument("--jobs", "-j", type=int, default=1, help="cases in parallel processes")
+    p.add_argument("--reference-nodes", type=int, default=None)
+    p.add_argument("--out", "-o", default="octrans-output/compare")
+    p.set_defaults(func=cmd_compare)
     return ap
 
 
