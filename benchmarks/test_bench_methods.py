@@ -1,0 +1,60 @@
+"""Schemes x solvers on a smooth, a bang-bang and the seed paper's problem (issues 4-6).
+
+``pytest benchmarks/test_bench_methods.py --benchmark-only --benchmark-group-by=param:case``
+puts IPOPT and SQP side by side per case in one run; ``extra_info`` carries the objective,
+iterations and KKT residuals.
+"""
+import pytest
+
+import octrans as oc
+
+SCHEMES = {
+    "trapezoidal": {"nodes": 100},
+    "hermite-simpson": {"nodes": 100},
+    "lgr": {"segments": 10, "degree": 10},
+}
+
+
+def _record(benchmark, sol):
+    assert sol.success, sol.message
+    k = sol.kkt_residuals()
+    benchmark.extra_info.update(objective=sol.objective, iterations=sol.stats["iterations"], kkt=k.max,
+                                variables=sol.stats["variables"])
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("scheme", list(SCHEMES))
+@pytest.mark.parametrize("case", ["brachistochrone", "double-integrator"])
+def test_textbook(benchmark, case, scheme, solver):
+    benchmark.group = f"{case}-{scheme}"
+    problem = oc.problem(case)
+    sol = benchmark.pedantic(oc.solve, args=(problem, scheme), kwargs={"solver": solver, **SCHEMES[scheme]},
+                             rounds=2, iterations=1)
+    _record(benchmark, sol)
+
+
+TETHER = [("boost", False), ("boost", True), ("deboost", False), ("deboost", True)]
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("case", TETHER, ids=lambda c: f"{c[0]}-{'librating' if c[1] else 'rigid'}")
+def test_tether_400(benchmark, case, solver):
+    maneuver, librations = case
+    benchmark.group = f"tether-{maneuver}-{'librating' if librations else 'rigid'}"
+    problem = oc.problem("tether", maneuver=maneuver, librations=librations)
+    sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
+                             kwargs={"nodes": 400, "solver": solver, "solver_options": {"max_iter": 400} if solver == "sqp" else {}},
+                             rounds=1, iterations=1)
+    benchmark.extra_info["delta_a_km"] = (sol.states["a"][-1] - 1) * 6878.0
+    _record(benchmark, sol)
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+def test_tether_warm_resolve(benchmark, solver):
+    """Re-solve after the current bound changes 4.0 -> 3.9 A, warm-started from the 4.0 A solution."""
+    benchmark.group = "tether-warm-resolve"
+    base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=solver)
+    problem = oc.problem("tether", current_max=3.9)
+    sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
+                             kwargs={"nodes": 400, "solver": solver, "guess": base}, rounds=1, iterations=1)
+    _record(benchmark, sol)
