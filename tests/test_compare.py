@@ -1,0 +1,45 @@
+import csv
+import subprocess
+import sys
+
+import pytest
+
+from octrans.compare import compare, mesh_arguments
+
+
+def test_mesh_arguments():
+    assert mesh_arguments("trapezoidal", 40) == {"nodes": 40}
+    assert mesh_arguments("lgr", 40, degree=8) == {"segments": 5, "degree": 8}
+
+
+def test_compare_reports_orders(tmp_path):
+    cases = compare("brachistochrone", ["trapezoidal", "hermite-simpson"], ["ipopt"], [10, 20, 40],
+                    out=tmp_path, figures=False)
+    err = {(c.transcription, c.nodes): c.error for c in cases}
+    # the measured error ratio per doubling shows each scheme's order (4x and 16x)
+    assert 3.0 < err[("trapezoidal", 20)] / err[("trapezoidal", 40)] < 5.0
+    assert 10.0 < err[("hermite-simpson", 20)] / err[("hermite-simpson", 40)] < 25.0
+    assert all(c.status == "optimal" for c in cases)
+
+
+def test_compare_cli_parallel_with_computed_reference(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "octrans", "compare", "linear-quadratic", "--transcriptions",
+                        "trapezoidal,hermite-simpson", "--solvers", "ipopt", "--nodes", "6,11", "--jobs", "2",
+                        "--reference-nodes", "200", "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "Hermite–Simpson on 200 nodes" in r.stdout
+    rows = list(csv.DictReader(open(tmp_path / "table.csv")))
+    assert len(rows) == 4
+    for name in ("error-vs-time.png", "error-vs-nodes.png", "controls.png", "table.md"):
+        assert (tmp_path / name).exists()
+    # the cached reference is reused
+    assert (tmp_path / "reference-linear-quadratic.json").exists()
+
+
+def test_compare_bad_arguments(tmp_path):
+    import octrans as oc
+
+    with pytest.raises(oc.UnknownNameError, match="rk4"):
+        compare("brachistochrone", ["rk4"], ["ipopt"], [10], out=tmp_path)
+    with pytest.raises(oc.DefinitionError, match="nodes"):
+        compare("brachistochrone", ["trapezoidal"], ["ipopt"], [1], out=tmp_path)
