@@ -37,6 +37,7 @@ class Solution:
     _ocp: Any = field(default=None, repr=False, compare=False)
     nlp_result: Any = field(default=None, repr=False, compare=False)
     _nlp: Any = field(default=None, repr=False, compare=False)
+    _scheme_cls: Any = field(default=None, repr=False, compare=False)
 
     # -- construction ------------------------------------------------------------
     @classmethod
@@ -68,6 +69,7 @@ class Solution:
             _ocp=ocp,
             nlp_result=result,
             _nlp=nlp,
+            _scheme_cls=type(transcription),
         )
 
     # -- time ------------------------------------------------------------------------
@@ -128,6 +130,8 @@ class Solution:
 
     # -- dense output ------------------------------------------------------------------
     def _scheme(self):
+        if self._scheme_cls is not None:
+            return self._scheme_cls
         from .registry import lookup
 
         return lookup("transcription", self.transcription)
