@@ -107,6 +107,8 @@ class NLP:
     #: initial multipliers (scaled NLP), e.g. from a solution on the same mesh; None = zeros
     lam_g0: np.ndarray | None = None
     lam_x0: np.ndarray | None = None
+    #: optional structure-aware ``triu`` Hessian of the Lagrangian, ``(z, lam_f, lam_g) -> H``
+    hess_lag: ca.Function | None = None
 
     @property
     def n(self) -> int:
@@ -137,8 +139,11 @@ class NLPFunctions:
         self.fg = ca.Function("fg", [z], [f, g])
         self.grad_f = ca.Function("grad_f", [z], [f, ca.gradient(f, z)])
         self.jac_g = ca.Function("jac_g", [z], [g, ca.jacobian(g, z)])
-        lag = lam_f * f + ca.dot(lam_g, g)
-        hess = ca.triu(ca.hessian(lag, z)[0])
-        self.hess_lag = ca.Function("hess_lag", [z, lam_f, lam_g], [hess])
+        if nlp.hess_lag is not None:
+            self.hess_lag = nlp.hess_lag
+        else:
+            lag = lam_f * f + ca.dot(lam_g, g)
+            hess = ca.triu(ca.hessian(lag, z)[0])
+            self.hess_lag = ca.Function("hess_lag", [z, lam_f, lam_g], [hess])
         self.jac_g_sparsity = self.jac_g.sparsity_out(1)
         self.hess_sparsity = self.hess_lag.sparsity_out(0)

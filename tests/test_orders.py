@@ -50,3 +50,32 @@ def test_hamiltonian_constant_for_autonomous_lq():
     s = oc.solve(linear_quadratic(), "hermite-simpson", nodes=41, solver_options={"tol": 1e-13})
     # H = L + lambda f is constant; its value is H(T) = x(T)^2/2 + 0 = (1/cosh T)^2 / 2
     assert np.max(np.abs(s.hamiltonian - 0.5 / np.cosh(1.0) ** 2)) < 1e-7
+
+
+def test_structured_hessian_equals_casadis():
+    """The per-interval Hessian assembly equals CasADi's Hessian of the whole NLP."""
+    import casadi as ca
+
+    from octrans.sparse import casadi_to_scipy
+    from octrans.transcriptions import HermiteSimpson, HermiteSimpsonSeparated, Trapezoidal
+
+    p = oc.Problem("mixed")  # free tf, a parameter, a path constraint, an event and an integral
+    x = p.state("x", initial=0.0)
+    v = p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-2, 2))
+    k = p.parameter("k", bounds=(0.1, 3.0), guess=1.0)
+    p.final_time(guess=2.0, bounds=(0.5, 5.0))
+    p.dynamics({x: v, v: k * u - 0.1 * v**2 + np.sin(p.t) * x})
+    p.path(x**2 + u**2, upper=10.0)
+    p.boundary(p.final(x) ** 2 + p.tf, equals=3.0)
+    p.minimize(p.tf**2 + 0.3 * p.integral(u**2 + x * v) + k**2)
+    rng = np.random.default_rng(3)
+    for cls in (Trapezoidal, HermiteSimpson, HermiteSimpsonSeparated):
+        nlp = cls(nodes=12).transcribe(p.compile())
+        assert nlp.hess_lag is not None
+        z = nlp.z0 + 0.1 * rng.normal(size=nlp.n)
+        lam_g = rng.normal(size=nlp.m)
+        mine = casadi_to_scipy(nlp.hess_lag(z, 0.7, lam_g)).toarray()
+        lag = 0.7 * nlp.f + ca.dot(ca.MX(ca.DM(lam_g)), nlp.g)
+        ref = np.array(ca.densify(ca.Function("h", [nlp.z], [ca.triu(ca.hessian(lag, nlp.z)[0])])(z)))
+        np.testing.assert_allclose(mine, ref, atol=1e-12 * max(1.0, np.abs(ref).max()))

@@ -65,9 +65,15 @@ class Ipopt(NLPSolver):
 
     def solve(self, nlp: NLP) -> NLPResult:
         t_build = time.perf_counter()
+        opts = self._nlpsol_options()
+        if nlp.hess_lag is not None and "hess_lag" not in opts and not opts.get("expand"):
+            # the transcription's structure-aware Hessian instead of differentiating the whole graph
+            x, p = ca.MX.sym("x", nlp.n), ca.MX.sym("p", 0)
+            lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
+            opts["hess_lag"] = ca.Function("nlp_hess_l", [x, p, lf, lg], [nlp.hess_lag(x, lf, lg)],
+                                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         try:
-            solver = ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g},
-                               self._nlpsol_options())
+            solver = ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g}, opts)
         except RuntimeError as exc:
             msg = str(exc)
             if "No such IPOPT option" in msg:
