@@ -46,7 +46,8 @@ def problem(name: str, **params: Any) -> Problem:
 def _transcription(transcription, mesh: dict[str, Any]) -> Transcription:
     if isinstance(transcription, Transcription):
         if any(v is not None for v in mesh.values()):
-            raise DefinitionError("give mesh arguments (nodes=, segments=, degree=) either to the transcription instance or to solve(), not both")
+            raise DefinitionError("give mesh arguments (nodes=, segments=, degree=, breaks=) either to the "
+                                  "transcription instance or to solve(), not both")
         return transcription
     if isinstance(transcription, str):
         cls = registry.lookup("transcription", transcription)
@@ -88,6 +89,7 @@ def solve(
     nodes: int | None = None,
     segments: int | None = None,
     degree: int | None = None,
+    breaks: Any = None,
     mesh: Any = None,
     solver: Any = "ipopt",
     solver_options: dict[str, Any] | None = None,
@@ -102,9 +104,10 @@ def solve(
     problem : Problem
     transcription : str, Transcription class or instance
         ``"trapezoidal"``, ``"hermite-simpson"``, ``"hermite-simpson-separated"``, ...
-    nodes, segments, degree, mesh :
-        The mesh: local schemes take ``nodes=`` (default 50) or ``mesh=``; pseudospectral
-        ones ``segments=`` and ``degree=``.
+    nodes, segments, degree, breaks, mesh :
+        The mesh: local schemes take ``nodes=`` (default 50) or ``mesh=`` (normalised node
+        times); pseudospectral ones ``segments=``, ``degree=`` and optionally ``breaks=``
+        (normalised segment boundaries, non-uniform for mesh refinement).
     solver : str, NLPSolver class or instance
         ``"ipopt"`` or ``"sqp"``; ``solver_options`` are passed to it.
     guess : Solution, optional
@@ -118,7 +121,7 @@ def solve(
         raise DefinitionTypeError(f"solve() needs an octrans Problem, got {type(problem).__name__}")
     if guess is not None and not hasattr(guess, "interpolate"):
         raise DefinitionTypeError(f"guess= must be an octrans Solution, got {type(guess).__name__}")
-    mesh_args = {"nodes": nodes, "segments": segments, "degree": degree, "mesh": mesh}
+    mesh_args = {"nodes": nodes, "segments": segments, "degree": degree, "breaks": breaks, "mesh": mesh}
     if isinstance(transcription, str) and transcription in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated") \
             and nodes is None and mesh is None:
         mesh_args["nodes"] = 50

@@ -95,3 +95,78 @@ def affine_index(blocks: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarra
         idx.append(np.pad(index, ((0, 0), (0, 0), (0, pad))))
         cf.append(np.pad(coef, ((0, 0), (0, 0), (0, pad))))
     return np.concatenate(idx, axis=1), np.concatenate(cf, axis=1)
+
+
+# -- index maps shared by the transcriptions ---------------------------------------------------
+def variable_block(start: int, stride: int, cols: np.ndarray, lo: int, hi: int, scale: np.ndarray):
+    """(index, coef) of entries ``lo:hi`` of columns ``cols`` of a block stored column-major with
+    ``stride`` rows from ``start``, in user units (times ``scale[lo:hi]``): shape (K, hi-lo, 1)."""
+    cols = np.asarray(cols)
+    idx = start + cols[:, None] * stride + np.arange(lo, hi)[None, :]
+    coef = np.broadcast_to(np.asarray(scale, dtype=float)[lo:hi], idx.shape)
+    return idx[:, :, None], coef[:, :, None].copy()
+
+
+def parameter_block(V, p_scale: np.ndarray, K: int):
+    """(index, coef) of the static parameters for ``K`` instances."""
+    npar = p_scale.size
+    if npar == 0:
+        return np.zeros((K, 0, 1), int), np.zeros((K, 0, 1))
+    idx = np.broadcast_to(V["p"].start + np.arange(npar), (K, npar))
+    return idx[:, :, None].copy(), np.broadcast_to(p_scale, (K, npar))[:, :, None].astype(float).copy()
+
+
+def time_block(V, t_scale: float, w0: np.ndarray, wf: np.ndarray):
+    """(index, coef) of ``t = w0 * t0 + wf * tf`` per instance (fixed times contribute nothing)."""
+    K = np.asarray(w0).size
+    idx = np.zeros((K, 1, 2), int)
+    cf = np.zeros((K, 1, 2))
+    if "t0" in V:
+        idx[:, 0, 0], cf[:, 0, 0] = V["t0"].start, np.asarray(w0) * t_scale
+    if "tf" in V:
+        idx[:, 0, 1], cf[:, 0, 1] = V["tf"].start, np.asarray(wf) * t_scale
+    return idx, cf
+
+
+def integral_weights(ocp):
+    """``dJ/dq`` when the objective is affine in the integrals with constant coefficients and no
+    event constraint uses them, else ``None`` (then no structured Hessian)."""
+    args = [ca.SX.sym("x0", ocp.nx), ca.SX.sym("xf", ocp.nx), ca.SX.sym("t0"), ca.SX.sym("tf"),
+            ca.SX.sym("p", ocp.np), ca.SX.sym("q", ocp.nq)]
+    if not ocp.nq:
+        return np.zeros(0)
+    J_sx, b_sx = ocp.J(*args), ocp.b(*args)
+    gq = ca.gradient(J_sx, args[5])
+    if ca.depends_on(gq, ca.vertcat(*args)) or (b_sx.numel() and ca.depends_on(b_sx, args[5])):
+        return None
+    fn = ca.Function("cq", args[:5], [gq])
+    return np.asarray(fn(np.zeros(ocp.nx), np.zeros(ocp.nx), 0, 1, np.zeros(ocp.np))).ravel()
+
+
+def endpoint_term(ocp, V, C, x0_block, xf_block, X0, XF, t0, tf, P, lam_f, lam_g) -> Term:
+    """The objective (without its integral part) and the event constraints: ``w = [x0, xf, t0, tf, p]``."""
+    nx, npar = ocp.nx, ocp.np
+    index, coef = affine_index([x0_block, xf_block, time_block(V, ocp.t_scale, np.ones(1), np.zeros(1)),
+                                time_block(V, ocp.t_scale, np.zeros(1), np.ones(1)),
+                                parameter_block(V, ocp.p_scale, 1)])
+    we = ca.SX.sym("w", index.shape[1])
+    x0s, xfs, t0s, tfs, ps = ca.vertsplit(we, [0, nx, 2 * nx, 2 * nx + 1, 2 * nx + 2, 2 * nx + 2 + npar])
+    lf = ca.SX.sym("lam_f")
+    beta = ca.SX.sym("beta", ocp.b.size1_out(0))
+    qz = ca.DM.zeros(ocp.nq, 1)
+    expr = lf * ocp.J(x0s, xfs, t0s, tfs, ps, qz)
+    if ocp.b.size1_out(0):
+        expr += ca.dot(beta, ocp.b(x0s, xfs, t0s, tfs, ps, qz))
+    fn = ca.Function("endpoint_lagrangian", [we, lf, beta], [expr])
+    if "events" in C:
+        eb = C["events"]
+        beta_all = lam_g[eb.start:eb.stop] / ca.DM(eb.scale.ravel())
+    else:
+        beta_all = ca.MX(0, 1)
+    return Term(local_hessian(fn, 2), index, coef, [ca.vertcat(X0, XF, t0, tf, P), lam_f, beta_all])
+
+
+def block_multipliers(C, name: str, lam_g: ca.MX) -> ca.MX:
+    """The user-unit multipliers of constraint block ``name``, shaped like the block."""
+    b = C[name]
+    return ca.reshape(lam_g[b.start:b.stop], b.shape[0], b.shape[1]) / ca.DM(b.scale)

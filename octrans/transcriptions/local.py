@@ -189,111 +189,54 @@ class LocalCollocation(Transcription):
         """``triu`` Hessian of the Lagrangian assembled from per-interval, per-node and end-point
         Hessians (:mod:`.hessian`); ``None`` when the objective is not affine in the integrals or
         an event constraint uses them (then CasADi differentiates the whole NLP)."""
-        from .hessian import Term, affine_index, assemble, local_hessian
+        from . import hessian as hs
 
-        args = [ca.SX.sym("x0", ocp.nx), ca.SX.sym("xf", ocp.nx), ca.SX.sym("t0"), ca.SX.sym("tf"),
-                ca.SX.sym("p", ocp.np), ca.SX.sym("q", ocp.nq)]
-        J_sx, b_sx = ocp.J(*args), ocp.b(*args)
-        gq = ca.gradient(J_sx, args[5]) if ocp.nq else ca.SX(0, 1)
-        if ocp.nq and (ca.depends_on(gq, ca.vertcat(*args)) or (b_sx.numel() and ca.depends_on(b_sx, args[5]))):
+        c_q = hs.integral_weights(ocp)
+        if c_q is None:
             return None
-        c_q = np.asarray(ca.Function("cq", args[:5], [gq])(np.zeros(ocp.nx), np.zeros(ocp.nx), 0, 1,
-                                                             np.zeros(ocp.np))).ravel() if ocp.nq else np.zeros(0)
         V, C = nlp.variables, nlp.constraints
         N, tau = self.nodes, self.tau
-        nx, nu, npar = ocp.nx, ocp.nu, ocp.np
+        nx, nu = ocp.nx, ocp.nu
         nw = nx + nu
-        nodes = V["nodes"]
-        sx = np.concatenate([ocp.x_scale, ocp.u_scale])
-        ts = ocp.t_scale
-        z_sym = nlp.z
-        lam_f = ca.MX.sym("lam_f")
-        lam_g = ca.MX.sym("lam_g", nlp.m)
+        sw = np.concatenate([ocp.x_scale, ocp.u_scale])
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
 
-        def node_block(k, lo, hi):  # (K, hi-lo, 1) index/coef of node variables lo:hi at nodes k
-            k = np.asarray(k)
-            idx = nodes.start + k[:, None] * nw + np.arange(lo, hi)[None, :]
-            return idx[:, :, None], np.broadcast_to(sx[lo:hi], idx.shape)[:, :, None].astype(float)
+        def node(cols, lo, hi, block="nodes"):
+            return hs.variable_block(V[block].start, nw, cols, lo, hi, sw)
 
-        def mid_block(k, lo, hi):
-            b = V["mid"]
-            idx = b.start + np.asarray(k)[:, None] * nw + np.arange(lo, hi)[None, :]
-            return idx[:, :, None], np.broadcast_to(sx[lo:hi], idx.shape)[:, :, None].astype(float)
-
-        def param_block(K):
-            if npar == 0:
-                return np.zeros((K, 0, 1), int), np.zeros((K, 0, 1))
-            b = V["p"]
-            idx = np.broadcast_to(b.start + np.arange(npar), (K, npar))
-            return idx[:, :, None].copy(), np.broadcast_to(ocp.p_scale, (K, npar))[:, :, None].astype(float).copy()
-
-        def time_block(w0, wf):  # t = t0 * w0 + tf * wf, per instance
-            K = w0.size
-            idx = np.zeros((K, 1, 2), int)
-            cf = np.zeros((K, 1, 2))
-            if "t0" in V:
-                idx[:, 0, 0], cf[:, 0, 0] = V["t0"].start, w0 * ts
-            if "tf" in V:
-                idx[:, 0, 1], cf[:, 0, 1] = V["tf"].start, wf * ts
-            return idx, cf
-
-        terms = []
         # intervals: w = [xl, ul, xr, ur, (xm, um), p, tl, h]
         k = np.arange(N - 1)
-        blocks = [node_block(k, 0, nx), node_block(k, nx, nw), node_block(k + 1, 0, nx), node_block(k + 1, nx, nw)]
+        blocks = [node(k, 0, nx), node(k, nx, nw), node(k + 1, 0, nx), node(k + 1, nx, nw)]
         if self.midpoint_variables:
-            blocks += [mid_block(k, 0, nx), mid_block(k, nx, nw)]
+            blocks += [node(k, 0, nx, "mid"), node(k, nx, nw, "mid")]
         dtau = np.diff(tau)
-        blocks += [param_block(N - 1), time_block(1 - tau[:-1], tau[:-1]), time_block(-dtau, dtau)]
-        index, coef = affine_index(blocks)
+        blocks += [hs.parameter_block(V, ocp.p_scale, N - 1), hs.time_block(V, ocp.t_scale, 1 - tau[:-1], tau[:-1]),
+                   hs.time_block(V, ocp.t_scale, -dtau, dtau)]
+        index, coef = hs.affine_index(blocks)
         w = ca.SX.sym("w", index.shape[1])
         sizes = [F.size1_in(i) for i in range(F.n_in())]
-        parts = ca.vertsplit(w, np.cumsum([0] + sizes).tolist())
-        G, Q = F(*parts)
-        mu = ca.SX.sym("mu", G.size1())
-        phi = ca.SX.sym("phi", ocp.nq)
-        ell = ca.Function("interval_lagrangian", [w, mu, phi],
-                          [ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)])
-        d = C["defects"]
-        mu_all = ca.reshape(lam_g[d.start:d.stop], d.shape[0], d.shape[1]) / ca.DM(d.scale)
+        G, Q = F(*ca.vertsplit(w, np.cumsum([0] + sizes).tolist()))
+        mu, phi = ca.SX.sym("mu", G.size1()), ca.SX.sym("phi", ocp.nq)
+        ell = ca.Function("interval_lagrangian", [w, mu, phi], [ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)])
         w_all = ca.vertcat(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid, ca.repmat(P, 1, N - 1), T[:, :-1], H)
         phi_all = ca.repmat(lam_f * ca.DM(c_q), 1, N - 1) if ocp.nq else ca.MX(0, N - 1)
-        terms.append(Term(local_hessian(ell, 2), index, coef, [w_all, mu_all, phi_all]))
+        terms = [hs.Term(hs.local_hessian(ell, 2), index, coef,
+                         [w_all, hs.block_multipliers(C, "defects", lam_g), phi_all])]
         # path constraints at the nodes: w = [x, u, p, t]
         if "path" in C:
             kk = np.arange(N)
-            index, coef = affine_index([node_block(kk, 0, nx), node_block(kk, nx, nw), param_block(N),
-                                        time_block(1 - tau, tau)])
+            index, coef = hs.affine_index([node(kk, 0, nx), node(kk, nx, nw), hs.parameter_block(V, ocp.p_scale, N),
+                                           hs.time_block(V, ocp.t_scale, 1 - tau, tau)])
             wp = ca.SX.sym("w", index.shape[1])
-            xs, us, ps, tt = ca.vertsplit(wp, [0, nx, nw, nw + npar, nw + npar + 1])
+            xs, us, ps, tt = ca.vertsplit(wp, [0, nx, nw, nw + ocp.np, nw + ocp.np + 1])
             nu_c = ca.SX.sym("nu", ocp.c.size1_out(0))
             fn = ca.Function("path_lagrangian", [wp, nu_c], [ca.dot(nu_c, ocp.c(xs, us, ps, tt))])
-            pb = C["path"]
-            nu_all = ca.reshape(lam_g[pb.start:pb.stop], pb.shape[0], pb.shape[1]) / ca.DM(pb.scale)
-            terms.append(Term(local_hessian(fn, 1), index, coef, [ca.vertcat(X, U, ca.repmat(P, 1, N), T), nu_all]))
-        # objective and events at the end points: w = [x0, xf, t0, tf, p]
-        one = np.array([0])
-        index, coef = affine_index([node_block(one, 0, nx), node_block(one + N - 1, 0, nx),
-                                    time_block(np.ones(1), np.zeros(1)), time_block(np.zeros(1), np.ones(1)),
-                                    param_block(1)])
-        we = ca.SX.sym("w", index.shape[1])
-        x0s, xfs, t0s, tfs, ps = ca.vertsplit(we, [0, nx, 2 * nx, 2 * nx + 1, 2 * nx + 2, 2 * nx + 2 + npar])
-        lf = ca.SX.sym("lam_f")
-        beta = ca.SX.sym("beta", ocp.b.size1_out(0))
-        qz = ca.DM.zeros(ocp.nq, 1)
-        expr = lf * ocp.J(x0s, xfs, t0s, tfs, ps, qz)
-        if ocp.b.size1_out(0):
-            expr += ca.dot(beta, ocp.b(x0s, xfs, t0s, tfs, ps, qz))
-        fn = ca.Function("endpoint_lagrangian", [we, lf, beta], [expr])
-        if "events" in C:
-            eb = C["events"]
-            beta_all = lam_g[eb.start:eb.stop] / ca.DM(eb.scale.ravel())
-        else:
-            beta_all = ca.MX(0, 1)
-        terms.append(Term(local_hessian(fn, 2), index, coef,
-                          [ca.vertcat(X[:, 0], X[:, -1], t0, tf, P), lam_f, beta_all]))
-        sparsity, values = assemble(terms, nlp.n)
-        return ca.Function("hess_lag", [z_sym, lam_f, lam_g], [ca.MX(sparsity, values)],
+            terms.append(hs.Term(hs.local_hessian(fn, 1), index, coef,
+                                 [ca.vertcat(X, U, ca.repmat(P, 1, N), T), hs.block_multipliers(C, "path", lam_g)]))
+        terms.append(hs.endpoint_term(ocp, V, C, node(np.array([0]), 0, nx), node(np.array([N - 1]), 0, nx),
+                                      X[:, 0], X[:, -1], t0, tf, P, lam_f, lam_g))
+        sparsity, values = hs.assemble(terms, nlp.n)
+        return ca.Function("hess_lag", [nlp.z, lam_f, lam_g], [ca.MX(sparsity, values)],
                            ["z", "lam_f", "lam_g"], ["triu_hess"])
 
     def _guess(self, ocp: OCP, guess) -> dict[str, np.ndarray]:
