@@ -57,7 +57,7 @@ def test_structured_hessian_equals_casadis():
     import casadi as ca
 
     from octrans.sparse import casadi_to_scipy
-    from octrans.transcriptions import HermiteSimpson, HermiteSimpsonSeparated, Trapezoidal
+    from octrans.transcriptions import LG, LGL, LGR, HermiteSimpson, HermiteSimpsonSeparated, Trapezoidal
 
     p = oc.Problem("mixed")  # free tf, a parameter, a path constraint, an event and an integral
     x = p.state("x", initial=0.0)
@@ -70,8 +70,10 @@ def test_structured_hessian_equals_casadis():
     p.boundary(p.final(x) ** 2 + p.tf, equals=3.0)
     p.minimize(p.tf**2 + 0.3 * p.integral(u**2 + x * v) + k**2)
     rng = np.random.default_rng(3)
-    for cls in (Trapezoidal, HermiteSimpson, HermiteSimpsonSeparated):
-        nlp = cls(nodes=12).transcribe(p.compile())
+    schemes = [Trapezoidal(nodes=12), HermiteSimpson(nodes=12), HermiteSimpsonSeparated(nodes=12),
+               LGR(segments=3, degree=4), LGL(segments=3, degree=4), LG(segments=3, degree=4)]
+    for scheme in schemes:
+        nlp = scheme.transcribe(p.compile())
         assert nlp.hess_lag is not None
         z = nlp.z0 + 0.1 * rng.normal(size=nlp.n)
         lam_g = rng.normal(size=nlp.m)

@@ -402,7 +402,61 @@ class LegendrePseudospectral(Transcription):
             "ocp": ocp,
             "equality_constraints": int(np.sum(lbg == ubg)),
         }
-        return NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, rows.layout, info)
+        nlp = NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, rows.layout, info)
+        nlp.hess_lag = self._structured_hessian(ocp, nlp, Xc, U, P, t0, tf)
+        return nlp
+
+    def _structured_hessian(self, ocp: OCP, nlp: NLP, Xc, U, P, t0, tf):
+        """``triu`` Hessian of the Lagrangian from per-collocation-point and end-point Hessians.
+
+        In differential form only ``f``, ``L`` and ``c`` at the collocation points are nonlinear:
+        point ``i`` contributes ``-(tf - t0) a_i' f + (tf - t0) b_i' L + c_i' c`` at
+        ``w = [x_i, u_i, p, t0, tf]`` with ``a_i = h_i/2 mu_i`` (plus the LG quadrature row's
+        multiplier times its weight), ``b_i = lam_f dJ/dq w_i`` (see :mod:`.hessian`)."""
+        from . import hessian as hs
+
+        c_q = hs.integral_weights(ocp)
+        if c_q is None:
+            return None
+        V, C = nlp.variables, nlp.constraints
+        nx, nu, npar = ocp.nx, ocp.nu, ocp.np
+        Nc = self.index.n_colloc
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
+        cols = np.asarray(self.colloc_index)
+        index, coef = hs.affine_index([
+            hs.variable_block(V["x"].start, nx, cols, 0, nx, ocp.x_scale),
+            hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale),
+            hs.parameter_block(V, ocp.p_scale, Nc),
+            hs.time_block(V, ocp.t_scale, np.ones(Nc), np.zeros(Nc)),
+            hs.time_block(V, ocp.t_scale, np.zeros(Nc), np.ones(Nc)),
+        ])
+        w = ca.SX.sym("w", index.shape[1])
+        xs, us, ps, t0s, tfs = ca.vertsplit(w, [0, nx, nx + nu, nx + nu + npar, nx + nu + npar + 1, nx + nu + npar + 2])
+        tau_i = ca.SX.sym("tau")
+        a, b, cw = ca.SX.sym("a", nx), ca.SX.sym("b", ocp.nq), ca.SX.sym("c", ocp.c.size1_out(0))
+        span, t = tfs - t0s, t0s + (tfs - t0s) * tau_i
+        expr = -span * ca.dot(a, ocp.f(xs, us, ps, t))
+        if ocp.nq:
+            expr += span * ca.dot(b, ocp.L(xs, us, ps, t))
+        if ocp.c.size1_out(0):
+            expr += ca.dot(cw, ocp.c(xs, us, ps, t))
+        fn = ca.Function("point_lagrangian", [w, a, b, cw, tau_i], [expr])
+        a_all = hs.block_multipliers(C, "defects", lam_g) * ca.repmat(ca.DM(self.half).T, nx, 1)
+        if "quadrature" in C:
+            a_all += ca.mtimes(hs.block_multipliers(C, "quadrature", lam_g), ca.DM(self._segment_weights()).T)
+        b_all = (ca.mtimes(lam_f * ca.DM(c_q), ca.DM(self.quad_weights).T) if ocp.nq else ca.MX(0, Nc))
+        c_all = hs.block_multipliers(C, "path", lam_g) if "path" in C else ca.MX(0, Nc)
+        w_all = ca.vertcat(Xc, U, ca.repmat(P, 1, Nc), ca.repmat(t0, 1, Nc), ca.repmat(tf, 1, Nc))
+        terms = [hs.Term(hs.local_hessian(fn, 4), index, coef,
+                         [w_all, a_all, b_all, c_all, ca.DM(self.tau_colloc).T])]
+        Ns = self.index.n_support
+        X = V.symbolic(nlp.z, "x")
+        terms.append(hs.endpoint_term(ocp, V, C, hs.variable_block(V["x"].start, nx, np.array([0]), 0, nx, ocp.x_scale),
+                                      hs.variable_block(V["x"].start, nx, np.array([Ns - 1]), 0, nx, ocp.x_scale),
+                                      X[:, 0], X[:, -1], t0, tf, P, lam_f, lam_g))
+        sparsity, values = hs.assemble(terms, nlp.n)
+        return ca.Function("hess_lag", [nlp.z, lam_f, lam_g], [ca.MX(sparsity, values)],
+                           ["z", "lam_f", "lam_g"], ["triu_hess"])
 
     def _end_minus_start(self) -> np.ndarray:
         """(n_support, K): column k picks X_end - X_start of segment k."""
