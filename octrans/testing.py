@@ -23,6 +23,20 @@ def _problem(name: str):
     return api.problem(name)
 
 
+def contradictory_problem():
+    """Rest to rest over x = 10 with ``|u| <= 1`` in at most 1 s: impossible (1 s covers 0.25)."""
+    from .problem import Problem
+
+    p = Problem("impossible")
+    x = p.state("x", initial=0.0, final=10.0)
+    v = p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-1, 1))
+    p.final_time(guess=0.5, bounds=(0.1, 1.0))
+    p.dynamics({x: v, v: u})
+    p.minimize(p.tf)
+    return p
+
+
 def check_transcription(cls, mesh: dict[str, Any] | None = None, *, solver: str = "ipopt",
                         meshes: list[dict[str, Any]] | None = None) -> dict[str, float]:
     """Check a :class:`~octrans.transcriptions.base.Transcription` subclass.
@@ -116,15 +130,6 @@ def check_solver(cls, **options: Any) -> dict[str, float]:
     sol = api.solve(_problem("brachistochrone"), "hermite-simpson", nodes=30, solver=cls(**options))
     assert sol.success and abs(sol.objective - BRACHISTOCHRONE_TF) < 1e-5 * BRACHISTOCHRONE_TF, \
         f"{cls.name}: brachistochrone {sol.status} {sol.objective}"
-    from .problem import Problem
-
-    p = Problem("impossible")
-    x = p.state("x", initial=0.0, final=10.0)
-    v = p.state("v", initial=0.0, final=0.0)
-    u = p.control("u", bounds=(-1, 1))
-    p.final_time(guess=0.5, bounds=(0.1, 1.0))
-    p.dynamics({x: v, v: u})
-    p.minimize(p.tf)
-    bad = api.solve(p, "trapezoidal", nodes=15, solver=cls(**options))
+    bad = api.solve(contradictory_problem(), "trapezoidal", nodes=15, solver=cls(**options))
     assert not bad.success, f"{cls.name}: a contradictory problem reported success"
     return {"hs071": res.f, "brachistochrone": sol.objective}

@@ -12,11 +12,16 @@ def code_blocks(path: Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
 
 
-@pytest.mark.parametrize("name", TUTORIALS)
-def test_tutorial_runs(name, tmp_path, monkeypatch):
+def run_blocks(path: Path, tmp_path, monkeypatch) -> None:
+    """Run the page's python blocks in order, in one namespace, from a scratch folder."""
     monkeypatch.chdir(tmp_path)
-    blocks = code_blocks(DOCS / name)
-    assert blocks, f"{name} has no python code blocks"
+    blocks = code_blocks(path)
+    assert blocks, f"{path.name} has no python code blocks"
     namespace: dict = {}
     for i, block in enumerate(blocks):
-        exec(compile(block, f"{name}[block {i}]", "exec"), namespace)  # noqa: S102
+        exec(compile(block, f"{path.name}[block {i}]", "exec"), namespace)  # noqa: S102
+
+
+@pytest.mark.parametrize("name", TUTORIALS)
+def test_tutorial_runs(name, tmp_path, monkeypatch):
+    run_blocks(DOCS / name, tmp_path, monkeypatch)

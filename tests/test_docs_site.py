@@ -21,18 +21,11 @@ DOCS = ROOT / "docs"
 PAGES = ["concepts.md", "transcriptions.md", "plugins.md"]
 
 
-def code_blocks(path: Path) -> list[str]:
-    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
-
-
 @pytest.mark.parametrize("name", PAGES)
 def test_page_runs(name, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    blocks = code_blocks(DOCS / name)
-    assert blocks, f"{name} has no python code blocks"
-    namespace: dict = {}
-    for i, block in enumerate(blocks):
-        exec(compile(block, f"{name}[block {i}]", "exec"), namespace)  # noqa: S102
+    from test_docs import run_blocks
+
+    run_blocks(DOCS / name, tmp_path, monkeypatch)
 
 
 # ----------------------------------------------------------------------------- the example plugin

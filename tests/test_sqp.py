@@ -139,13 +139,9 @@ def test_brachistochrone_matches_ipopt(scheme, nodes):
 
 
 def test_contradictory_problem_is_infeasible_quickly():
-    p = oc.Problem("impossible")
-    x = p.state("x", initial=0.0, final=10.0)
-    v = p.state("v", initial=0.0, final=0.0)
-    u = p.control("u", bounds=(-1, 1))
-    p.final_time(guess=0.5, bounds=(0.1, 1.0))
-    p.dynamics({x: v, v: u})
-    p.minimize(p.tf)
+    from octrans.testing import contradictory_problem
+
+    p = contradictory_problem()
     t = time.perf_counter()
     sol = oc.solve(p, "trapezoidal", nodes=20, solver="sqp")
     assert time.perf_counter() - t < 30

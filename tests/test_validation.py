@@ -157,13 +157,9 @@ def test_bad_guess_shape():
 
 def test_failed_solve_returns_status_and_advice():
     """Contradictory conditions: reach x=10 with |u|<=1 in at most 1 s."""
-    p = oc.Problem("impossible")
-    x = p.state("x", initial=0.0, final=10.0)
-    v = p.state("v", initial=0.0, final=0.0)
-    u = p.control("u", bounds=(-1, 1))
-    p.final_time(guess=0.5, bounds=(0.1, 1.0))
-    p.dynamics({x: v, v: u})
-    p.minimize(p.tf)
+    from octrans.testing import contradictory_problem
+
+    p = contradictory_problem()
     sol = oc.solve(p, "trapezoidal", nodes=20)
     assert not sol.success
     assert sol.status in (oc.Status.INFEASIBLE, oc.Status.NUMERICAL_ERROR)
