@@ -33,6 +33,22 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..solvers.base import NLPResult
 
 
+def guess_at(ocp: "OCP", guess, tau: np.ndarray):
+    """States ``(nx, len(tau))``, controls, parameters, ``t0`` and ``tf`` of the initial guess at
+    the normalised times ``tau``: a previous Solution (on any mesh) interpolated, or the problem's
+    own guesses."""
+    tau = np.asarray(tau, dtype=float)
+    if guess is None:
+        X, U = ocp.guess(tau)
+        return X, U, ocp.p_guess, ocp.t0.guess, ocp.tf.guess
+    t0g, tfg = float(guess.t0), float(guess.tf)
+    vals = guess.interpolate(t0g + tau * (tfg - t0g))
+    X = np.vstack([vals[n] for n in ocp.state_names])
+    U = np.vstack([vals[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau.size))
+    P = np.array([guess.parameters[n] for n in ocp.parameter_names], dtype=float)
+    return X, U, P, t0g, tfg
+
+
 class Transcription(ABC):
     """Base class of the transcription schemes."""
 

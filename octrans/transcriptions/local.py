@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import DefinitionError, DefinitionTypeError
 from ..nlp import NLP, Layout
 from ..problem import OCP
-from .base import Transcription
+from .base import Transcription, guess_at
 
 
 def _check_nodes(nodes, name: str) -> int:
@@ -240,24 +240,10 @@ class LocalCollocation(Transcription):
                            ["z", "lam_f", "lam_g"], ["triu_hess"])
 
     def _guess(self, ocp: OCP, guess) -> dict[str, np.ndarray]:
-        tau = self.tau
-        tau_mid = 0.5 * (tau[:-1] + tau[1:])
-        if guess is not None:  # a Solution on any mesh: interpolate its trajectories
-            t0g, tfg = float(guess.t0), float(guess.tf)
-            vals = guess.interpolate(t0g + tau * (tfg - t0g))
-            X = np.vstack([vals[n] for n in ocp.state_names])
-            U = np.vstack([vals[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau.size))
-            vm = guess.interpolate(t0g + tau_mid * (tfg - t0g))
-            Xm = np.vstack([vm[n] for n in ocp.state_names])
-            Um = np.vstack([vm[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau_mid.size))
-            P = np.array([guess.parameters[n] for n in ocp.parameter_names], dtype=float)
-        else:
-            t0g, tfg = ocp.t0.guess, ocp.tf.guess
-            X, U = ocp.guess(tau)
-            Xm, Um = ocp.guess(tau_mid)
-            P = ocp.p_guess
+        X, U, P, t0g, tfg = guess_at(ocp, guess, self.tau)
         out = {"nodes": np.vstack([X, U]), "p": P[:, None], "t0": t0g, "tf": tfg}
         if self.midpoint_variables:
+            Xm, Um, *_ = guess_at(ocp, guess, 0.5 * (self.tau[:-1] + self.tau[1:]))
             out["mid"] = np.vstack([Xm, Um])
         return out
 

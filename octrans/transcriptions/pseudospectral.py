@@ -92,7 +92,7 @@ from ..nodes import (
     legendre_gauss_radau,
 )
 from ..problem import OCP
-from .base import Transcription
+from .base import Transcription, guess_at
 from .local import LocalCollocation
 
 __all__ = ["LGR", "LGL", "LG", "LegendrePseudospectral", "SegmentRule", "segment_rule"]
@@ -477,19 +477,8 @@ class LegendrePseudospectral(Transcription):
         return W
 
     def _guess(self, ocp: OCP, guess) -> dict[str, np.ndarray]:
-        tau_s, tau_c = self.tau_support, self.tau_colloc
-        if guess is not None:  # a Solution on any mesh: interpolate its trajectories
-            t0g, tfg = float(guess.t0), float(guess.tf)
-            vs = guess.interpolate(t0g + tau_s * (tfg - t0g))
-            vc = guess.interpolate(t0g + tau_c * (tfg - t0g))
-            X = np.vstack([vs[n] for n in ocp.state_names])
-            U = np.vstack([vc[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, tau_c.size))
-            P = np.array([guess.parameters[n] for n in ocp.parameter_names], dtype=float)
-        else:
-            t0g, tfg = ocp.t0.guess, ocp.tf.guess
-            X, _ = ocp.guess(tau_s)
-            _, U = ocp.guess(tau_c)
-            P = ocp.p_guess
+        X, _, P, t0g, tfg = guess_at(ocp, guess, self.tau_support)
+        _, U, *_ = guess_at(ocp, guess, self.tau_colloc)
         return {"x": X, "u": U, "p": P[:, None], "t0": t0g, "tf": tfg}
 
     # -- solution -------------------------------------------------------------------------
