@@ -25,3 +25,7 @@ def run_blocks(path: Path, tmp_path, monkeypatch) -> None:
 @pytest.mark.parametrize("name", TUTORIALS)
 def test_tutorial_runs(name, tmp_path, monkeypatch):
     run_blocks(DOCS / name, tmp_path, monkeypatch)
+
+
+def test_readme_example_runs(tmp_path, monkeypatch):
+    run_blocks(DOCS.parent / "README.md", tmp_path, monkeypatch)
