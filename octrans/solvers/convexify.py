@@ -91,6 +91,8 @@ class Convexifier:
         self.delta = delta
         self.last_shift = 0.0
         self.last_rho = 0.0
+        self.last_method = "none"
+        self.calls_since_shift = 0
 
     def block_pattern(self) -> sp.csc_matrix:
         """Pattern of the dense diagonal blocks the block modification may fill (empty otherwise)."""
@@ -108,8 +110,13 @@ class Convexifier:
         eye = sp.identity(self.n, format="csc")
         if self.blocks is not None:
             return self._blocks(H, delta)
-        if is_positive_definite(H + delta * eye):
+        # after a shift was needed, go straight to the shift for a few calls (each skipped test
+        # is a sparse factorisation) and re-try the cheaper modifications every fifth call
+        self.calls_since_shift += 1
+        shortcut = self.last_method == "shift" and self.calls_since_shift % 5 != 0
+        if not shortcut and is_positive_definite(H + delta * eye):
             self.last_shift /= 4
+            self.last_method = "none"
             return H + delta * eye, Modification("none")
         JtJ = None
         if J_eq is not None and J_eq.shape[0]:
@@ -118,13 +125,13 @@ class Convexifier:
             rho0 = scale / jscale
             start = max(rho0, self.last_rho / 10) if self.last_rho else rho0
             rho = start
-            while rho <= 1e10 * rho0:  # near-singular reduced Hessians (bang-bang problems) need a large rho
+            while not shortcut and rho <= 1e10 * rho0:  # near-singular reduced Hessians (bang-bang problems) need a large rho
                 M = H + rho * JtJ + delta * eye
                 if is_positive_definite(M):
-                    self.last_rho = rho
+                    self.last_rho, self.last_method = rho, "rho"
                     return M, Modification("rho", rho=rho)
                 rho *= 100
-            rho = self.last_rho = min(rho, 1e2 * rho0)
+            rho = self.last_rho = (self.last_rho or 1e2 * rho0) if shortcut else min(rho, 1e2 * rho0)
             base = H + rho * JtJ
         else:
             rho = 0.0
@@ -134,7 +141,9 @@ class Convexifier:
         for _ in range(40):
             M = base + (tau + delta) * eye
             if is_positive_definite(M):
-                self.last_shift = tau
+                if self.last_method != "shift":
+                    self.calls_since_shift = 0
+                self.last_shift, self.last_method = tau, "shift"
                 return M, Modification("shift", rho=rho, shift=tau)
             tau *= 10 if self.last_shift else 100
         raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
