@@ -78,7 +78,10 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
         pos = np.searchsorted(keys, b.astype(np.int64) * nz + a)
         M = sp.csc_matrix((c, (pos, src)), shape=(keys.size, nsrc))
         K = t.index.shape[0]
-        Hk = t.hess.map(K, "thread", 2)(*t.args) if K > 50 else t.hess.map(K)(*t.args)  # dim x (dim * K)
+        dim = t.index.shape[1]
+        # two threads pay off only when there is real work per call (the tether: 399 x 24^2)
+        mapped = t.hess.map(K, "thread", 2) if K * dim * dim >= 100_000 else t.hess.map(K)
+        Hk = mapped(*t.args)  # dim x (dim * K)
         vals = ca.mtimes(ca.DM(M), ca.vec(Hk))
         total = vals if total is None else total + vals
     if total is None:
