@@ -280,8 +280,17 @@ class _Run:
         nu = 0.0
         mu = 1.0  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
         d_prev = None
-        if self.nlp.lam_g0 is None and self.m:
-            lam_g = self.least_squares_multipliers(grad, J)
+        if self.m:
+            lam_ls = self.least_squares_multipliers(grad, J)
+            if self.nlp.lam_g0 is None:
+                lam_g = lam_ls
+            else:
+                # keep the given (warm-start) multipliers only if they fit this problem better than
+                # the least-squares estimate: after a change of the bounds they may not
+                given = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
+                fresh = kkt_residuals(z, g, grad, J, lam_ls, np.zeros(self.n), self.lbz, self.ubz, self.lbg, self.ubg)
+                if fresh.max < given.max:
+                    lam_g, lam_x = lam_ls, np.zeros(self.n)
         self.log_header()
         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
         elastic_streak = 0
