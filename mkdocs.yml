@@ -7,7 +7,14 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Concepts: concepts.md
-  - Transcriptions: transcriptions.md
+  - Transcriptions:
+      - Overview: transcriptions.md
+      - Trapezoidal: transcriptions/trapezoidal.md
+      - Hermite–Simpson: transcriptions/hermite-simpson.md
+      - Hermite–Simpson separated: transcriptions/hermite-simpson-separated.md
+      - LGR: transcriptions/lgr.md
+      - LGL: transcriptions/lgl.md
+      - LG: transcriptions/lg.md
   - Solvers: solvers.md
   - The electrodynamic tether: tether.md
   - Pseudospectral schemes: pseudospectral.md
