@@ -1,6 +1,5 @@
 import subprocess
 import sys
-import warnings
 from importlib.metadata import entry_points
 
 import pytest

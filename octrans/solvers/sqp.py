@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import DefinitionError, UnknownNameError
+from ..errors import DefinitionError
 from ..kkt import kkt_residuals
 from ..nlp import NLP
 from ..sparse import casadi_to_scipy, pattern_of
@@ -551,7 +551,6 @@ class _Run:
         # -- line search with second-order correction --------------------------------------
         alpha, accepted, trial = 1.0, False, None
         tol_round = 10 * np.finfo(float).eps * max(1.0, abs(phi0))
-        dnorm = float(np.max(np.abs(d), initial=0.0))
         tried_soc = not s["second_order_correction"]
         while alpha >= self.ALPHA_MIN:
             zt = np.clip(z + alpha * d, self.lbz, self.ubz)
@@ -671,4 +670,4 @@ class _Run:
                          native_status=code, stats=stats)
 
 
-__all__ = ["SQP", "STATUS_MAP", "UnknownNameError"]
+__all__ = ["SQP", "STATUS_MAP"]
