@@ -6,8 +6,14 @@ chosen transcription and NLP solver, and check the :class:`Solution` it returns.
 __version__ = "0.1.0"
 
 from .api import problem, problems, solve, solvers, transcriptions
-from .errors import (DefinitionError, DefinitionTypeError, OctransError, SolutionFileError, SolveError,
-                     UnknownNameError)
+from .errors import (
+                     DefinitionError,
+                     DefinitionTypeError,
+                     OctransError,
+                     SolutionFileError,
+                     SolveError,
+                     UnknownNameError,
+)
 from .io import load
 from .problem import Problem
 from .solution import Solution
@@ -15,7 +21,21 @@ from .status import Status
 from .verify import PropagationCheck
 
 __all__ = [
-    "Problem", "Solution", "Status", "PropagationCheck", "solve", "load", "problem", "problems",
-    "solvers", "transcriptions", "OctransError", "DefinitionError", "DefinitionTypeError",
-    "UnknownNameError", "SolveError", "SolutionFileError", "__version__",
+                     "DefinitionError",
+                     "DefinitionTypeError",
+                     "OctransError",
+                     "Problem",
+                     "PropagationCheck",
+                     "Solution",
+                     "SolutionFileError",
+                     "SolveError",
+                     "Status",
+                     "UnknownNameError",
+                     "__version__",
+                     "load",
+                     "problem",
+                     "problems",
+                     "solve",
+                     "solvers",
+                     "transcriptions",
 ]

@@ -6,7 +6,7 @@ exceptions keeps working.
 """
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 
 class OctransError(Exception):

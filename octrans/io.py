@@ -94,7 +94,7 @@ def load(path):
             f"{path} has solution schema version {version}; this octrans reads versions up to "
             f"{SCHEMA_VERSION}: upgrade octrans"
         )
-    group = lambda g, names: {n: data[f"{g}/{n}"] for n in names}  # noqa: E731
+    group = lambda g, names: {n: data[f"{g}/{n}"] for n in names}
     dense = {k.split("/", 1)[1]: data[k] for k in data.files if k.startswith("dense/")}
     return Solution(
         problem_name=meta["problem"], transcription=meta["transcription"], success=meta["success"],

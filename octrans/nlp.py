@@ -124,7 +124,7 @@ class NLP:
         return self.lbg == self.ubg
 
     @cached_property
-    def functions(self) -> "NLPFunctions":
+    def functions(self) -> NLPFunctions:
         """Compiled CasADi functions with their sparsity patterns (built on first use)."""
         return NLPFunctions(self)
 

@@ -43,7 +43,7 @@ References
 from __future__ import annotations
 
 import numbers
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -51,15 +51,15 @@ from scipy.special import roots_jacobi
 
 __all__ = [
     "QUADRATURE_KINDS",
-    "legendre_gauss",
-    "legendre_gauss_radau",
-    "legendre_gauss_lobatto",
-    "quadrature_rule",
-    "quadrature_weights",
     "barycentric_weights",
-    "interpolation_matrix",
     "differentiation_matrix",
     "differentiation_matrix_rect",
+    "interpolation_matrix",
+    "legendre_gauss",
+    "legendre_gauss_lobatto",
+    "legendre_gauss_radau",
+    "quadrature_rule",
+    "quadrature_weights",
 ]
 
 #: Accepted values of the ``kind`` argument of :func:`quadrature_rule`.

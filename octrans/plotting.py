@@ -1,8 +1,8 @@
 """Figures of solutions (matplotlib, headless)."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

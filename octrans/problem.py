@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 import numbers
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -90,7 +91,7 @@ def _as_sx(expr: Any, what: str) -> ca.SX:
         return ca.SX(ca.DM(arr))
     try:
         return ca.SX(expr)
-    except Exception as exc:  # noqa: BLE001 - report what it was
+    except Exception as exc:
         raise DefinitionTypeError(
             f"{what} must be an expression of the problem's symbols or a number, got {type(expr).__name__}"
         ) from exc
@@ -157,7 +158,7 @@ class OCP:
     guesses: dict[str, Any]
     p_guess: np.ndarray
     autonomous: bool
-    problem: "Problem | None" = field(default=None, repr=False)
+    problem: Problem | None = field(default=None, repr=False)
 
     @property
     def nx(self) -> int:
@@ -575,7 +576,7 @@ class Problem:
             ini, fin = v.initial, v.final
             start = ini[0] if ini[0] == ini[1] else None
             end = fin[0] if fin[0] == fin[1] else None
-            mid = lambda rng: 0.5 * (rng[0] + rng[1]) if all(map(math.isfinite, rng)) else None  # noqa: E731
+            mid = lambda rng: 0.5 * (rng[0] + rng[1]) if all(map(math.isfinite, rng)) else None
             start = start if start is not None else mid(ini)
             end = end if end is not None else mid(fin)
             if start is None and end is None:

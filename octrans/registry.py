@@ -9,10 +9,11 @@ from __future__ import annotations
 import importlib
 import sys
 import warnings
-from functools import lru_cache
+from collections.abc import Callable
+from functools import cache
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from .errors import UnknownNameError
 
@@ -64,7 +65,7 @@ def _load_target(target: str) -> Any:
     return obj
 
 
-@lru_cache(maxsize=None)
+@cache
 def _table(kind: str) -> dict[str, Callable[[], Any]]:
     """name -> loader, built-ins first, then entry points (which may add names)."""
     table: dict[str, Callable[[], Any]] = {name: (lambda t=t: _load_target(t)) for name, t in BUILTIN[kind].items()}
@@ -80,7 +81,7 @@ def _table(kind: str) -> dict[str, Callable[[], Any]]:
     return table
 
 
-@lru_cache(maxsize=None)
+@cache
 def _load(kind: str, name: str) -> Any:
     return _table(kind)[name]()
 
@@ -105,7 +106,7 @@ def lookup(kind: str, name: str) -> Any:
         raise UnknownNameError(kind, str(name), available(kind))
     try:
         return _load(kind, name)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         raise UnknownNameError(kind, f"{name} (its plugin failed to load: {exc})", available(kind)) from exc
 
 

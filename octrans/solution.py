@@ -41,7 +41,7 @@ class Solution:
 
     # -- construction ------------------------------------------------------------
     @classmethod
-    def from_parts(cls, *, ocp, transcription, result, t, X, U, P, costates, hamiltonian, dense, nlp) -> "Solution":
+    def from_parts(cls, *, ocp, transcription, result, t, X, U, P, costates, hamiltonian, dense, nlp) -> Solution:
         sx = {n: X[i].copy() for i, n in enumerate(ocp.state_names)}
         su = {n: U[i].copy() for i, n in enumerate(ocp.control_names)}
         lam = {} if costates is None else {n: costates[i].copy() for i, n in enumerate(ocp.state_names)}

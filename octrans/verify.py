@@ -48,7 +48,7 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     T = solution.t
 
     def u_of(t):
-        X, U = solution._scheme().dense_output(solution.dense, np.array([t]))
+        _, U = solution._scheme().dense_output(solution.dense, np.array([t]))
         return U[:, 0]
 
     def rhs(t, x):

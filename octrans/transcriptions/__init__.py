@@ -4,4 +4,4 @@ from .hermite_simpson import HermiteSimpson, HermiteSimpsonSeparated
 from .pseudospectral import LG, LGL, LGR
 from .trapezoidal import Trapezoidal
 
-__all__ = ["Transcription", "Trapezoidal", "HermiteSimpson", "HermiteSimpsonSeparated", "LGR", "LGL", "LG"]
+__all__ = ["LG", "LGL", "LGR", "HermiteSimpson", "HermiteSimpsonSeparated", "Transcription", "Trapezoidal"]

@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..solvers.base import NLPResult
 
 
-def guess_at(ocp: "OCP", guess, tau: np.ndarray):
+def guess_at(ocp: OCP, guess, tau: np.ndarray):
     """States ``(nx, len(tau))``, controls, parameters, ``t0`` and ``tf`` of the initial guess at
     the normalised times ``tau``: a previous Solution (on any mesh) interpolated, or the problem's
     own guesses."""
@@ -58,11 +58,11 @@ class Transcription(ABC):
     description: ClassVar[str] = ""
 
     @abstractmethod
-    def transcribe(self, ocp: "OCP", guess: "Solution | None" = None) -> "NLP":
+    def transcribe(self, ocp: OCP, guess: Solution | None = None) -> NLP:
         """The NLP of ``ocp`` on this scheme's mesh, with an initial guess."""
 
     @abstractmethod
-    def reconstruct(self, ocp: "OCP", nlp: "NLP", result: "NLPResult") -> "Solution":
+    def reconstruct(self, ocp: OCP, nlp: NLP, result: NLPResult) -> Solution:
         """The Solution (user units, costates, Hamiltonian) of a solver's result."""
 
     @classmethod

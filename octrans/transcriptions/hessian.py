@@ -51,7 +51,7 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
     """The sparsity of ``triu(H)`` and an MX column of its nonzeros (CasADi's CCS order)."""
     rows_all, cols_all, maps = [], [], []
     for t in terms:
-        K, dim, R = t.index.shape
+        K, dim, _ = t.index.shape
         # all (k, i, j, r, s) combinations of the affine maps
         ii, jj = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
         a = t.index[:, ii, :, None]            # (K, dim, dim, R, 1)

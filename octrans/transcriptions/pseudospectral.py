@@ -73,9 +73,10 @@ the support points, with the controls described above.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import ClassVar, Sequence
+from functools import cache
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
@@ -95,7 +96,7 @@ from ..problem import OCP
 from .base import Transcription, guess_at
 from .local import LocalCollocation
 
-__all__ = ["LGR", "LGL", "LG", "LegendrePseudospectral", "SegmentRule", "segment_rule"]
+__all__ = ["LG", "LGL", "LGR", "LegendrePseudospectral", "SegmentRule", "segment_rule"]
 
 
 # ----------------------------------------------------------------------------- node data
@@ -133,7 +134,7 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
-@lru_cache(maxsize=None)
+@cache
 def segment_rule(kind: str, degree: int) -> SegmentRule:
     """The :class:`SegmentRule` of scheme ``kind`` (``"lgr"``, ``"lg"``, ``"lgl"``) and ``degree``."""
     d = int(degree)
@@ -181,7 +182,7 @@ class MeshIndex:
         return len(self.rules)
 
 
-@lru_cache(maxsize=None)
+@cache
 def mesh_index(kind: str, degrees: tuple[int, ...]) -> MeshIndex:
     rules = tuple(segment_rule(kind, d) for d in degrees)
     ns = np.array([r.n_support for r in rules])

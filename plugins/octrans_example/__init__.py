@@ -23,7 +23,7 @@ import numpy as np
 import octrans as oc
 from octrans.transcriptions.local import LocalCollocation, linear
 
-__all__ = ["zermelo", "zermelo_solution", "BackwardEuler", "KNOWN_OPTIMA"]
+__all__ = ["KNOWN_OPTIMA", "BackwardEuler", "zermelo", "zermelo_solution"]
 
 
 # ----------------------------------------------------------------------------- the problem

@@ -58,17 +58,17 @@ import casadi as ca
 import numpy as np
 
 __all__ = [
-    "TetherParameters",
+    "FIELD_RADIUS_OPTIONS",
     "OrbitQuantities",
-    "magnetic_field",
-    "tether_direction",
-    "perturbing_acceleration",
+    "TetherParameters",
     "electrodynamic_torques",
-    "orbit_quantities",
     "gauss_rates",
     "libration_accelerations",
+    "magnetic_field",
+    "orbit_quantities",
+    "perturbing_acceleration",
+    "tether_direction",
     "tether_rates",
-    "FIELD_RADIUS_OPTIONS",
 ]
 
 #: Accepted values of the ``field_radius`` argument of :func:`tether_rates`.
@@ -519,7 +519,7 @@ def tether_rates(state, I, params: TetherParameters, librations: bool,
     n0 = params.n0
     a_bar, e, i, Omega, omega, nu = (state[k] for k in range(6))
     a = a_bar * params.a0
-    p, h, r = orbit_quantities(a, e, nu, params.mu)
+    _, h, r = orbit_quantities(a, e, nu, params.mu)
     R = {"orbit": r, "initial": params.a0, "initial-position": params.r0}[field_radius]
     B = magnetic_field(i, omega, nu, R, params.mu_m)
 
