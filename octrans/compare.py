@@ -50,7 +50,7 @@ def mesh_arguments(transcription: str, nodes: int, degree: int = PSEUDOSPECTRAL_
     cls = registry.lookup("transcription", transcription)
     if "nodes" in cls.mesh_arguments:
         return {"nodes": int(nodes)}
-    return {"segments": max(1, int(round(nodes / degree))), "degree": degree}
+    return {"segments": max(1, round(nodes / degree)), "degree": degree}
 
 
 def known_optimum(problem_name: str, params: dict) -> float | None:
@@ -172,8 +172,8 @@ def write_tables(cases: list[Case], out: Path, ref: float, ref_kind: str) -> str
         for c in cases:
             w.writerow([getattr(c, k) for k in COLUMNS])
     lines = [f"Reference objective {ref:.12g} ({ref_kind}).", "",
-             "| scheme | solver | nodes | objective | rel. error | propagation | H spread | vars | cons | iters | "
-             "time [s] | transcribe | solve | evaluations | status |", "|" + "---|" * 15]
+             ("| scheme | solver | nodes | objective | rel. error | propagation | H spread | vars | cons | iters | "
+              "time [s] | transcribe | solve | evaluations | status |"), "|" + "---|" * 15]
     for c in cases:
         lines.append(f"| {c.transcription} | {c.solver} | {c.nodes} | {c.objective:.10g} | {c.error:.1e} | "
                      f"{c.propagation_error:.1e} | {c.hamiltonian_spread:.1e} | {c.variables} | {c.constraints} | "

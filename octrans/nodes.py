@@ -75,7 +75,7 @@ _MAX_NEWTON = 30
 def _check_n(n: object, minimum: int, rule: str) -> int:
     """Return ``n`` as an ``int`` or raise ``ValueError`` naming ``n``."""
     if isinstance(n, (bool, np.bool_)) or not isinstance(n, numbers.Integral):
-        raise ValueError(
+        raise ValueError(  # noqa: TRY004 - one error type for every bad n, as documented
             f"n must be an integer number of {rule} nodes, got {n!r} "
             f"({type(n).__name__})"
         )

@@ -84,8 +84,8 @@ def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
               ("Omega", "Ω [deg]", np.degrees(1)), ("omega", "ω [deg]", np.degrees(1)),
               ("theta", "θ [deg]", np.degrees(1)), ("phi", "φ [deg]", np.degrees(1))]
     fig, axes = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
-    for librations, style in ((False, dict(color="tab:blue", lw=1.0, label="no librations")),
-                              (True, dict(color="tab:red", lw=1.0, alpha=0.8, label="with librations"))):
+    for librations, style in ((False, {"color": "tab:blue", "lw": 1.0, "label": "no librations"}),
+                              (True, {"color": "tab:red", "lw": 1.0, "alpha": 0.8, "label": "with librations"})):
         key = (maneuver, librations)
         if key not in solutions:
             continue

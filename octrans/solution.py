@@ -186,10 +186,10 @@ class Solution:
             f"final time     {self.tf:.12g}",
             f"transcription  {self.metadata.get('transcription_config', self.transcription)}",
             f"solver         {s.get('solver', '?')}, {s.get('iterations', '?')} iterations",
-            f"NLP size       {s.get('variables', '?')} variables, {s.get('constraints', '?')} constraints "
-            f"({s.get('equality_constraints', '?')} equalities)",
-            f"wall time      {s.get('wall_time', float('nan')):.3f} s (transcribe {s.get('transcribe_time', 0):.3f}, "
-            f"solve {s.get('solve_time', 0):.3f}, of which evaluations {s.get('function_evaluation_time', 0):.3f})",
+            (f"NLP size       {s.get('variables', '?')} variables, {s.get('constraints', '?')} constraints "
+             f"({s.get('equality_constraints', '?')} equalities)"),
+            (f"wall time      {s.get('wall_time', float('nan')):.3f} s (transcribe {s.get('transcribe_time', 0):.3f}, "
+             f"solve {s.get('solve_time', 0):.3f}, of which evaluations {s.get('function_evaluation_time', 0):.3f})"),
             f"H spread       {self.hamiltonian_spread:.3e}",
         ]
         if not self.success:

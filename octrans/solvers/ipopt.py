@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -47,7 +47,7 @@ class Ipopt(NLPSolver):
     """
 
     name = "ipopt"
-    options: dict[str, Any] = {"verbose": False, "tol": 1e-8, "max_iter": 3000, "casadi": {}}
+    options: ClassVar[dict[str, Any]] = {"verbose": False, "tol": 1e-8, "max_iter": 3000, "casadi": {}}
     STATUS_MAP = STATUS_MAP
 
     def __init__(self, **options: Any):

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.sparse as sp
@@ -81,7 +81,7 @@ class SQP(NLPSolver):
     """
 
     name = "sqp"
-    options: dict[str, Any] = {
+    options: ClassVar[dict[str, Any]] = {
         "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
         "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
         "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,

@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import DefinitionError, DefinitionTypeError
 from ..nlp import NLP, Layout
 from ..problem import OCP
-from .base import Transcription, guess_at
+from .base import Transcription, add_static_blocks, guess_at, static_symbols
 
 
 def _check_nodes(nodes, name: str) -> int:
@@ -91,26 +91,19 @@ class LocalCollocation(Transcription):
     # -- NLP ------------------------------------------------------------------------
     def transcribe(self, ocp: OCP, guess=None) -> NLP:
         N, tau = self.nodes, self.tau
-        nx, nu, npar = ocp.nx, ocp.nu, ocp.np
-        ts = ocp.t_scale
+        nx, nu = ocp.nx, ocp.nu
         sw = np.concatenate([ocp.x_scale, ocp.u_scale])[:, None]
 
         V = Layout()
         V.add("nodes", (nx + nu, N), sw)
         if self.midpoint_variables:
             V.add("mid", (nx + nu, N - 1), sw)
-        V.add("p", (npar, 1), ocp.p_scale[:, None])
-        if not ocp.t0.fixed:
-            V.add("t0", (1, 1), ts)
-        if not ocp.tf.fixed:
-            V.add("tf", (1, 1), ts)
+        add_static_blocks(V, ocp)
 
         z = ca.MX.sym("z", V.size)
         W = V.symbolic(z, "nodes")
         X, U = W[:nx, :], W[nx:, :]
-        P = V.symbolic(z, "p")
-        t0 = V.symbolic(z, "t0") if "t0" in V else ca.MX(ocp.t0.guess)
-        tf = V.symbolic(z, "tf") if "tf" in V else ca.MX(ocp.tf.guess)
+        P, t0, tf = static_symbols(V, z, ocp)
         T = t0 + (tf - t0) * ca.DM(tau).T
         H = (tf - t0) * ca.DM(np.diff(tau)).T
 

@@ -93,7 +93,7 @@ from ..nodes import (
     legendre_gauss_radau,
 )
 from ..problem import OCP
-from .base import Transcription, guess_at
+from .base import Transcription, add_static_blocks, guess_at, static_symbols
 from .local import LocalCollocation
 
 __all__ = ["LG", "LGL", "LGR", "LegendrePseudospectral", "SegmentRule", "segment_rule"]
@@ -328,22 +328,16 @@ class LegendrePseudospectral(Transcription):
     def transcribe(self, ocp: OCP, guess=None) -> NLP:
         M = self.index
         Ns, Nc, K = M.n_support, M.n_colloc, M.segments
-        nx, nu, npar = ocp.nx, ocp.nu, ocp.np
-        ts = ocp.t_scale
+        nx, nu = ocp.nx, ocp.nu
 
         V = Layout()
         V.add("x", (nx, Ns), ocp.x_scale[:, None])
         V.add("u", (nu, Nc), ocp.u_scale[:, None])
-        V.add("p", (npar, 1), ocp.p_scale[:, None])
-        if not ocp.t0.fixed:
-            V.add("t0", (1, 1), ts)
-        if not ocp.tf.fixed:
-            V.add("tf", (1, 1), ts)
+        add_static_blocks(V, ocp)
 
         z = ca.MX.sym("z", V.size)
-        X, U, P = V.symbolic(z, "x"), V.symbolic(z, "u"), V.symbolic(z, "p")
-        t0 = V.symbolic(z, "t0") if "t0" in V else ca.MX(ocp.t0.guess)
-        tf = V.symbolic(z, "tf") if "tf" in V else ca.MX(ocp.tf.guess)
+        X, U = V.symbolic(z, "x"), V.symbolic(z, "u")
+        P, t0, tf = static_symbols(V, z, ocp)
         span = tf - t0
         Tc = t0 + span * ca.DM(self.tau_colloc).T
         Xc = X[:, self.colloc_index.tolist()]
@@ -598,7 +592,7 @@ class LegendrePseudospectral(Transcription):
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         breaks = np.asarray(data["breaks"], dtype=float)
-        degrees = tuple(int(round(d)) for d in np.asarray(data["degree"]).ravel())
+        degrees = tuple(round(float(d)) for d in np.asarray(data["degree"]).ravel())
         M = mesh_index(cls.kind, degrees)
         Xd, Ud = np.asarray(data["x"]), np.asarray(data["uc"])
         X = np.zeros((Xd.shape[0], t.size))
