@@ -20,12 +20,25 @@ def _param(text: str) -> tuple[str, object]:
         return key, value
 
 
+def _describe(kind: str, name: str) -> str:
+    """One line about a registered entry: the class's or the built problem's description."""
+    from . import registry
+
+    try:
+        obj = registry.lookup(kind, name)
+        if kind == "problem":
+            return obj().description
+        return getattr(obj, "description", "") or (obj.__doc__ or "").strip().splitlines()[0]
+    except Exception:  # noqa: BLE001 - a listing must not fail on one entry
+        return ""
+
+
 def cmd_list(args) -> int:
-    for title, names in (("transcriptions", api.transcriptions()), ("solvers", api.solvers()),
-                         ("problems", api.problems())):
+    for title, kind, names in (("transcriptions", "transcription", api.transcriptions()),
+                               ("solvers", "solver", api.solvers()), ("problems", "problem", api.problems())):
         print(f"{title}:")
         for n in names:
-            print(f"  {n}")
+            print(f"  {n:28s} {_describe(kind, n)}".rstrip())
     return 0
 
 

@@ -151,16 +151,6 @@ class Solution:
             out = {k: float(v[0]) for k, v in out.items()}
         return out
 
-    def control_function(self):
-        """``u(t)`` as a callable returning the control vector (for propagation)."""
-        names = list(self.controls)
-
-        def u(t: float) -> np.ndarray:
-            vals = self.interpolate(np.array([t]))
-            return np.array([vals[n][0] for n in names])
-
-        return u
-
     def verify(self, problem=None, *, rtol: float = 1e-10, atol: float | None = None, method: str = "DOP853"):
         """Propagate the interpolated control from the collocated initial state.
 

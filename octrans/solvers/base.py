@@ -45,6 +45,7 @@ class NLPSolver(ABC):
     """Base class of the NLP solvers."""
 
     name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
     #: accepted options and their defaults
     options: ClassVar[dict[str, Any]] = {}
     #: native status -> Status

@@ -47,6 +47,7 @@ class Ipopt(NLPSolver):
     """
 
     name = "ipopt"
+    description = "IPOPT interior point through CasADi, exact (structure-aware) Hessian"
     options: ClassVar[dict[str, Any]] = {"verbose": False, "tol": 1e-8, "max_iter": 3000, "casadi": {}}
     STATUS_MAP = STATUS_MAP
 

@@ -81,6 +81,7 @@ class SQP(NLPSolver):
     """
 
     name = "sqp"
+    description = "octrans SQP: exact Hessian, OSQP subproblems with active-set polish, filter line search"
     options: ClassVar[dict[str, Any]] = {
         "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
         "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
