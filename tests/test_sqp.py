@@ -28,7 +28,8 @@ def hs071(**options):
 HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
 
 
-@pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"qp_solver": "cvxpy"}])
+@pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"qp_solver": "cvxpy"},
+                                     {"face_step": True}, {"interior_start": True, "face_step": True}])
 def test_hs071(options):
     res = SQP(**options).solve(hs071())
     assert res.status == oc.Status.OPTIMAL, res.message
@@ -165,3 +166,60 @@ def test_unknown_sqp_option():
         oc.solve(oc.problem("brachistochrone"), nodes=10, solver="sqp", solver_options={"maxiter": 3})
     with pytest.raises(oc.DefinitionError, match="hessian"):
         SQP(hessian="newton")
+
+
+def _run(nlp, **options):
+    from octrans.solvers.sqp import _Run
+
+    return _Run(nlp, SQP(**options).settings)
+
+
+def test_fraction_to_boundary_by_hand():
+    """W&B 2006 Eq. 15 with tau = 0.99 on HS071's box [1, 5]^4, worked out by hand."""
+    run = _run(hs071(), interior_start=True)
+    z = np.array([2.0, 3.0, 4.0, 1.5])
+    d = np.array([-2.0, 0.5, 2.0, 0.0])  # hits x1 = 1 at 0.5, x3 = 5 at 0.5
+    assert run.fraction_to_boundary(z, d) == pytest.approx(0.99 * 0.5)
+    assert run.fraction_to_boundary(z, np.array([0.1, 0.0, 0.0, 0.0])) == 1.0
+    run.barrier = 0.0  # plain SQP: the QP bounds hold the bounds, full step allowed
+    assert run.fraction_to_boundary(z, d) == 1.0
+
+
+def test_barrier_derivatives_match_finite_differences():
+    run = _run(hs071(), interior_start=True)
+    z = np.array([1.5, 2.0, 4.5, 3.0])
+    run.zl = run.barrier / (z - 1.0)  # on the central path the primal-dual Hessian is the primal one
+    run.zu = run.barrier / (5.0 - z)
+    grad, diag = run.barrier_derivatives(z)
+    h = 1e-6
+    for i in range(4):
+        e = np.zeros(4)
+        e[i] = h
+        fd = (run.barrier_value(z + e) - run.barrier_value(z - e)) / (2 * h)
+        e2 = 1e-3 * e / h
+        fd2 = (run.barrier_value(z + e2) - 2 * run.barrier_value(z) + run.barrier_value(z - e2)) / 1e-6
+        assert grad[i] == pytest.approx(fd, rel=1e-6)
+        assert diag[i] == pytest.approx(fd2, rel=1e-4)
+    assert run.barrier_value(np.array([1.0, 2.0, 2.0, 2.0])) == np.inf  # on a bound: outside the interior
+
+
+def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
+    """H indefinite in R^3 but positive definite on the face {d1 + d2 + d3 = 1, d3 = 0 (bound)}:
+    the face step is the equality-constrained minimiser (worked out by hand); a step with
+    negative curvature along it is refused.  (The test is on the step, as in Chiang & Zavala's
+    inertia-free method, not an inertia check of the whole face.)"""
+    run = _run(hs071(), face_step=True)
+    run.n = 3
+    H = sp.csc_matrix(np.diag([2.0, 1.0, -0.5]))
+    q = np.array([1.0, -1.0, -3.0])
+    A = sp.csc_matrix(np.vstack([np.ones((1, 3)), np.eye(3)]))
+    l = np.array([1.0, -10.0, -10.0, 0.0])
+    u = np.array([1.0, 10.0, 10.0, 0.0])
+    res = run.face_step(H, q, A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
+    assert res is not None
+    # on the face d3 = 0, d2 = 1 - d1: minimise d1^2 + (1-d1)^2/2 + d1 - (1-d1)  ->  d1 = -1/3
+    np.testing.assert_allclose(res.x, [-1.0 / 3.0, 4.0 / 3.0, 0.0], atol=1e-10)
+    assert qp_residual(H, q, A, l, u, res.x, res.y) < 1e-10
+    # d3 free and q = 0: the stationary point is d = (-1, -2, 4) with d'Hd = -2 < 0 -> refused
+    l[3], u[3] = -10.0, 10.0
+    assert run.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None

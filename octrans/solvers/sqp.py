@@ -19,6 +19,20 @@ safeguards of Secs. 15.4-15.6 and 18.3-18.5; Gill, Murray & Saunders 2005 for el
    infeasibility is reported as locally ``infeasible``.
 5. Termination on the scaled KKT residuals of :mod:`octrans.kkt` (the same function is
    applied to IPOPT's results).
+
+Two options for bang-bang (LP-like) problems, off by default:
+
+6. ``face_step``: once OSQP (with the convexified ``P``) has proposed the active set, the QP on
+   that face is re-solved with the exact Hessian by the active-set polish and kept if it passes
+   the inertia-free curvature test of Chiang & Zavala (Comput. Optim. Appl. 64, 2016); the next
+   iteration first tries the face step on the previous active set without OSQP.  On the tether
+   the shift that OSQP's ``P`` needs would otherwise make the iteration crawl.
+7. ``interior_start``: the first iterations minimise the log-barrier problem of the variable
+   bounds, with the primal-dual barrier Hessian, bound multipliers and fraction-to-boundary rule
+   of Wächter & Biegler (Math. Program. 106, 2006, Eqs. 7, 12-16) and the barrier parameter
+   driven to zero superlinearly, so the iterates follow an approximate central path until the
+   active set settles — the path IPOPT takes, which on bang-bang problems with many local optima
+   tends to the same optimum as IPOPT.  Off for warm starts (they begin on the previous active set).
 """
 from __future__ import annotations
 
@@ -77,6 +91,12 @@ class SQP(NLPSolver):
     qp_solver : ``"osqp"`` (default) or ``"cvxpy"``; ``cvxpy_solver``: the solver cvxpy uses.
     qp_max_iter : OSQP iterations per QP (20000).  polish : our active-set polish (True).
     second_order_correction : (True).  elastic : elastic mode (True).
+    line_search : ``"filter"`` (default) or ``"l1"`` (merit function).
+    face_step : exact-Hessian QP steps on the active set OSQP identified (False; item 6 above).
+    interior_start : a vanishing log-barrier phase first (False; item 7); ``barrier_init`` its
+    first barrier parameter (0.1).
+    trust_radius : initial half-width of the box trust region on the scaled step (1e3; 0.5 with
+    ``interior_start`` on the tether keeps the first bang-bang steps from overshooting).
     verbose : a line per iteration (False).
     """
 
@@ -86,7 +106,8 @@ class SQP(NLPSolver):
         "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
         "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
         "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,
-        "line_search": "filter",
+        "line_search": "filter", "interior_start": False, "barrier_init": 0.1,
+        "face_step": False, "trust_radius": 1e3,
     }
     STATUS_MAP = STATUS_MAP
 
@@ -141,9 +162,22 @@ class _Run:
         self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
                         if settings["qp_solver"] == "osqp" else CvxpyBackend(settings["cvxpy_solver"]))
         self.elastic_backend = None
+        self.face_delta = 0.0
+        self.skip_direct = False
+        self.alpha_max = 1.0  # the line search's first trial (below 1 by the fraction to the boundary)
+        self.y_qp = None  # the last accepted QP's multipliers (its active set seeds the next face step)
         self.nu_elastic = 100.0
         self.elastic_mode = False
-        self.radius = 1e3  # box trust region on the (scaled) step, shrunk after failed line searches
+        # box trust region on the (scaled, so O(1)) step: grown after full steps at its edge, shrunk
+        # after failed line searches; the initial 0.5 keeps the first bang-bang steps from overshooting
+        self.radius = float(settings["trust_radius"])
+        self.blo = np.flatnonzero((self.lbz > -INF) & (self.lbz < self.ubz))
+        self.bhi = np.flatnonzero((self.ubz < INF) & (self.lbz < self.ubz))
+        # the interior start needs the filter line search (on the barrier objective) and the exact
+        # Hessian; a warm start (multipliers given) starts on the previous active set instead
+        interior = settings["interior_start"] and settings["line_search"] == "filter" \
+            and settings["hessian"] == "exact" and nlp.lam_g0 is None
+        self.barrier = float(settings["barrier_init"]) if interior else 0.0
         self.bfgs = None
         if settings["hessian"] == "bfgs":
             if self.n > 3000:
@@ -180,15 +214,92 @@ class _Run:
     def violation(self, g) -> float:
         return float(np.sum(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)))
 
+    # -- interior start: a vanishing log-barrier on the variable bounds -------------
+    def barrier_value(self, z) -> float:
+        """``-mu sum log(z - lbz) - mu sum log(ubz - z)`` over the finite, unequal bounds."""
+        if not self.barrier:
+            return 0.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lo = z[self.blo] - self.lbz[self.blo]
+            hi = self.ubz[self.bhi] - z[self.bhi]
+            if np.any(lo <= 0) or np.any(hi <= 0):
+                return math.inf
+            return float(-self.barrier * (np.sum(np.log(lo)) + np.sum(np.log(hi))))
+
+    def push_interior(self, z):
+        """Move ``z`` strictly inside its bounds (IPOPT's bound push, Wächter & Biegler 2006, Eq. 16)."""
+        z = z.copy()
+        width = self.ubz - self.lbz
+        with np.errstate(invalid="ignore"):
+            lo_push = np.minimum(1e-2 * np.maximum(1.0, np.abs(self.lbz)), 1e-2 * width)
+            hi_push = np.minimum(1e-2 * np.maximum(1.0, np.abs(self.ubz)), 1e-2 * width)
+        z[self.blo] = np.maximum(z[self.blo], self.lbz[self.blo] + lo_push[self.blo])
+        z[self.bhi] = np.minimum(z[self.bhi], self.ubz[self.bhi] - hi_push[self.bhi])
+        return z
+
+    def barrier_derivatives(self, z):
+        """Gradient of :meth:`barrier_value` and the primal-dual barrier Hessian ``Z_L/S_L + Z_U/S_U``
+        (Wächter & Biegler 2006, Eq. 13), a diagonal."""
+        grad, diag = np.zeros(self.n), np.zeros(self.n)
+        if self.barrier:
+            lo = z[self.blo] - self.lbz[self.blo]
+            hi = self.ubz[self.bhi] - z[self.bhi]
+            grad[self.blo] -= self.barrier / lo
+            grad[self.bhi] += self.barrier / hi
+            diag[self.blo] += self.zl / lo
+            diag[self.bhi] += self.zu / hi
+        return grad, diag
+
+    def update_bound_duals(self, z_old, z_new):
+        """Primal-dual step of the bound multipliers (W&B 2006, Eqs. 12, 15 and 16)."""
+        mu = self.barrier
+        dz = z_new - z_old
+        lo, hi = z_old[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z_old[self.bhi]
+        dzl = mu / lo - self.zl - self.zl / lo * dz[self.blo]
+        dzu = mu / hi - self.zu + self.zu / hi * dz[self.bhi]
+        alpha = 1.0
+        for zv, dv in ((self.zl, dzl), (self.zu, dzu)):
+            neg = dv < 0
+            if neg.any():
+                alpha = min(alpha, float(np.min(-0.99 * zv[neg] / dv[neg])))
+        lo, hi = z_new[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z_new[self.bhi]
+        self.zl = np.clip(self.zl + alpha * dzl, mu / (1e10 * lo), 1e10 * mu / lo)
+        self.zu = np.clip(self.zu + alpha * dzu, mu / (1e10 * hi), 1e10 * mu / hi)
+
+    def fraction_to_boundary(self, z, d, tau: float = 0.99) -> float:
+        """Largest ``alpha <= 1`` with ``z + alpha d`` at least ``1 - tau`` of the way from each
+        barrier bound (W&B 2006, Eq. 15); 1 when the barrier is off."""
+        if not self.barrier:
+            return 1.0
+        alpha = 1.0
+        dl, dh = d[self.blo], d[self.bhi]
+        sl, sh = z[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z[self.bhi]
+        if np.any(dl < 0):
+            alpha = min(alpha, float(np.min(-tau * sl[dl < 0] / dl[dl < 0])))
+        if np.any(dh > 0):
+            alpha = min(alpha, float(np.min(tau * sh[dh > 0] / dh[dh > 0])))
+        return alpha
+
+    def barrier_complementarity(self, z) -> float:
+        cl = np.abs(self.zl * (z[self.blo] - self.lbz[self.blo]) - self.barrier)
+        cu = np.abs(self.zu * (self.ubz[self.bhi] - z[self.bhi]) - self.barrier)
+        return float(max(np.max(cl, initial=0.0), np.max(cu, initial=0.0)))
+
+    def bound_multipliers(self) -> np.ndarray:
+        lam = np.zeros(self.n)
+        lam[self.blo] -= self.zl
+        lam[self.bhi] += self.zu
+        return lam
+
     # -- QP -----------------------------------------------------------------------
-    def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None) -> QPResult:
+    def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None, polish=None) -> QPResult:
         """OSQP (or cvxpy) then our polish.  With the polish on, OSQP only has to find the active
         set, so it starts at a loose tolerance and is tightened (warm-started) only if the polish
         fails — the inexact-SQP economy that makes first-order QP solvers usable here."""
         backend = backend or self.backend
         t = time.perf_counter()
-        polish = self.s["polish"]
-        tol = max(eps, 1e-3) if polish else eps
+        polish = self.s["polish"] if polish is None else polish
+        tol = max(eps, 1e-3) if self.s["polish"] else eps
         iterations = 0
         for attempt in range(3):
             res = backend.solve(P, q, A, l, u, x0=x0, y0=y0, eps=tol)
@@ -212,6 +323,55 @@ class _Run:
         self.stats["qp_iterations"] += iterations
         self.t_qp += time.perf_counter() - t
         return res
+
+    @staticmethod
+    def qp_ymax(res: QPResult) -> float:
+        return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
+
+    def undo_rho(self, res: QPResult, rho: float, J, act, lz, uz):
+        """Multipliers of the unmodified QP from those of ``P + rho J_E'J_E`` (see :mod:`.convexify`)."""
+        Jd = J @ res.x
+        res.y[:self.m][self.eq] += rho * Jd[self.eq]
+        if act.size:  # the bound term is exact only where the bound stayed active
+            with np.errstate(invalid="ignore"):
+                still = (res.x[act] <= lz[act] + 1e-12 * (1 + abs(lz[act]))) | \
+                        (res.x[act] >= uz[act] - 1e-12 * (1 + abs(uz[act])))
+            res.y[self.m + act[still]] += rho * res.x[act[still]]
+
+    def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3) -> QPResult | None:
+        """The QP step on the active set ``qp`` identified, with the exact (unmodified) Hessian.
+
+        The convexified ``P`` that OSQP needs damps the step on the QP's face; once OSQP (with
+        ``P``) has found the active set, the equality-constrained QP on that face is solved again
+        with ``H + delta I`` by the active-set polish and kept if the step passes the curvature
+        test ``d'(H + delta I)d >= kappa |d|^2`` of the inertia-free method of Chiang & Zavala
+        (Comput. Optim. Appl. 64, 2016), ``delta`` raised by factors of 100 otherwise.
+        """
+        t = time.perf_counter()
+        kappa = 1e-10 * scale
+        delta = max(self.face_delta / 4, 1e-12 * scale) if self.face_delta else 1e-12 * scale
+        eye = sp.identity(self.n, format="csc")
+        try:
+            for _ in range(tries):
+                if delta > 1e-6 * scale:  # the face needs a real modification: leave it to the convexified QP
+                    self.face_delta = 0.0
+                    return None
+                Pp = H + delta * eye
+                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10)
+                if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
+                    self.stats["face_step_failures"] = self.stats.get("face_step_failures", 0) + 1
+                    return None
+                d = pol.x
+                if float(d @ (Pp @ d)) >= kappa * float(d @ d):
+                    self.face_delta = delta
+                    self.stats["face_steps"] = self.stats.get("face_steps", 0) + 1
+                    pol.info["face_delta"] = delta
+                    return pol
+                self.stats["face_curvature_failures"] = self.stats.get("face_curvature_failures", 0) + 1
+                delta *= 100.0
+            return None
+        finally:
+            self.t_qp += time.perf_counter() - t
 
     def elastic_qp(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False):
         """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``."""
@@ -256,6 +416,10 @@ class _Run:
         if self.s["verbose"]:
             qs = f"{qp.status[:12]:>12s},{qp.iterations:5d}" if qp else " " * 18
             hmod = f"{hmod or '-'} mu={self._mu:.0e} R={self.radius:.0e}" if qp else hmod
+            if qp and "face_delta" in qp.info:
+                hmod += f" face(delta={qp.info['face_delta']:.0e})"
+            if self.barrier:
+                hmod += f" barrier={self.barrier:.0e}"
             print(f"{k:5d}  {f:+.8e}  {kkt.primal:8.2e}  {kkt.stationarity:8.2e}  {kkt.complementarity:8.2e}"
                   f"  {dnorm:8.2e}  {alpha:7.1e}  {merit:+.6e}  {qs}  {'yes' if qp and qp.polished else 'no':>6s}"
                   f"  {hmod or '-'}{' elastic' if elastic else ''}", file=self.out, flush=True)
@@ -264,6 +428,10 @@ class _Run:
         t_start = time.perf_counter()
         s = self.s
         z = np.clip(np.asarray(self.nlp.z0, float), self.lbz, self.ubz)
+        if self.barrier:
+            z = self.push_interior(z)
+            self.zl = self.barrier / (z[self.blo] - self.lbz[self.blo])
+            self.zu = self.barrier / (self.ubz[self.bhi] - z[self.bhi])
         lam_g = np.zeros(self.m) if self.nlp.lam_g0 is None else np.asarray(self.nlp.lam_g0, float).copy()
         lam_x = np.zeros(self.n) if self.nlp.lam_x0 is None else np.asarray(self.nlp.lam_x0, float).copy()
         f, g = self.evaluate(z)
@@ -292,6 +460,8 @@ class _Run:
                 fresh = kkt_residuals(z, g, grad, J, lam_ls, np.zeros(self.n), self.lbz, self.ubz, self.lbg, self.ubg)
                 if fresh.max < given.max:
                     lam_g, lam_x = lam_ls, np.zeros(self.n)
+                else:  # the first QP is a face step on the previous solution's active set
+                    self.y_qp = np.concatenate([lam_g, lam_x])
         self.log_header()
         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
         elastic_streak = 0
@@ -314,6 +484,19 @@ class _Run:
             # -- the QP ------------------------------------------------------------------
             t = time.perf_counter()
             act = np.zeros(0, dtype=int)
+            bgrad, bdiag = self.barrier_derivatives(z)
+            q = grad + bgrad
+            A = sp.vstack([J, sp.identity(self.n)], format="csc")
+            lz = np.maximum(self.lbz - z, -self.radius)  # a box trust region keeps the QP model honest
+            uz = np.minimum(self.ubz - z, self.radius)
+            if self.barrier:  # fraction to the boundary as QP bounds (Wächter & Biegler 2006, Eq. 15)
+                lz[self.blo] = np.maximum(lz[self.blo], -0.99 * (z[self.blo] - self.lbz[self.blo]))
+                uz[self.bhi] = np.minimum(uz[self.bhi], 0.99 * (self.ubz[self.bhi] - z[self.bhi]))
+            l = np.concatenate([self.lbg - g, lz])
+            u = np.concatenate([self.ubg - g, uz])
+            eps = float(np.clip(0.01 * kkt.max, 1e-10, 1e-4))
+            y0 = np.concatenate([lam_g, lam_x])
+            direct = None
             if self.bfgs is not None:
                 P, hmod = sp.csc_matrix(self.bfgs), Modification("none")
             else:
@@ -322,48 +505,71 @@ class _Run:
                     status = "hessian_failed"
                     break
                 H = symmetric_from_upper(H)
-                # rows the augmented-Lagrangian convexification may use: the equalities and the
-                # variable bounds active at the current multipliers (constant on the QP's face)
-                with np.errstate(invalid="ignore"):
-                    at_bound = (z <= self.lbz + 1e-9 * (1 + np.abs(self.lbz))) | \
-                               (z >= self.ubz - 1e-9 * (1 + np.abs(self.ubz)))
-                act = np.flatnonzero((lam_x != 0) & at_bound)
-                rows = [J[np.flatnonzero(self.eq)]] if self.eq.any() else []
-                if act.size:
-                    rows.append(sp.csr_matrix((np.ones(act.size), (np.arange(act.size), act)), shape=(act.size, self.n)))
-                J_E = sp.vstack(rows, format="csr") if rows else None
-                try:
-                    P, hmod = self.convexify(H, J_E)
-                except FloatingPointError:
-                    status = "hessian_failed"
-                    break
-                if hmod.method != "none":
-                    self.stats["hessian_modifications"] += 1
-            P = P + mu * sp.identity(self.n, format="csc")
+                h_scale = max(float(abs(H).max()) if H.nnz else 0.0, 1.0)  # of the Lagrangian, without the barrier
+                if self.barrier:
+                    H = H + sp.diags(bdiag, format="csc")
+                H_mu = H + mu * sp.identity(self.n, format="csc")
+                if s["polish"] and s["face_step"] and self.y_qp is not None and not self.skip_direct:
+                    # the active set of the last QP, corrected by the polish with the exact Hessian:
+                    # where the active set settles this is the whole QP solve (no convexification)
+                    direct = self.face_step(H_mu, q, A, l, u, d_prev if d_prev is not None else np.zeros(self.n),
+                                            self.y_qp, h_scale, tries=1)
+                    hmod = Modification("none")
+                if direct is None:
+                    # rows the augmented-Lagrangian convexification may use: the equalities and the
+                    # variable bounds active at the current multipliers (constant on the QP's face)
+                    with np.errstate(invalid="ignore"):
+                        at_bound = (z <= self.lbz + 1e-9 * (1 + np.abs(self.lbz))) | \
+                                   (z >= self.ubz - 1e-9 * (1 + np.abs(self.ubz)))
+                    act = np.flatnonzero((lam_x != 0) & at_bound)
+                    rows = [J[np.flatnonzero(self.eq)]] if self.eq.any() else []
+                    if act.size:
+                        rows.append(sp.csr_matrix((np.ones(act.size), (np.arange(act.size), act)),
+                                                  shape=(act.size, self.n)))
+                    J_E = sp.vstack(rows, format="csr") if rows else None
+                    try:
+                        P, hmod = self.convexify(H, J_E)
+                    except FloatingPointError:
+                        status = "hessian_failed"
+                        break
+                    if hmod.method != "none":
+                        self.stats["hessian_modifications"] += 1
+            if direct is None:
+                P = P + mu * sp.identity(self.n, format="csc")
+            else:
+                P = H_mu
             self.t_hess += time.perf_counter() - t
-            A = sp.vstack([J, sp.identity(self.n)], format="csc")
-            lz = np.maximum(self.lbz - z, -self.radius)  # a box trust region keeps the QP model honest
-            uz = np.minimum(self.ubz - z, self.radius)
-            l = np.concatenate([self.lbg - g, lz])
-            u = np.concatenate([self.ubg - g, uz])
-            eps = float(np.clip(0.01 * kkt.max, 1e-10, 1e-4))
-            y0 = np.concatenate([lam_g, lam_x])
             self._mu = mu
             gmax = max(1.0, float(np.max(np.abs(grad), initial=0.0)))
             elastic = self.elastic_mode = False  # try the plain QP first at every iteration
-            if not elastic:
-                qp = self.solve_qp(P, grad, A, l, u, d_prev, y0, eps)
-                ymax = float(np.max(np.abs(qp.y))) if qp.ok and np.all(np.isfinite(qp.y)) else math.inf
-                if qp.ok and hmod.rho:
-                    Jd = J @ qp.x
-                    qp.y[:self.m][self.eq] += hmod.rho * Jd[self.eq]
-                    if act.size:  # the bound term is exact only where the bound stayed active
-                        with np.errstate(invalid="ignore"):
-                            still = (qp.x[act] <= lz[act] + 1e-12 * (1 + abs(lz[act]))) | \
-                                    (qp.x[act] >= uz[act] - 1e-12 * (1 + abs(uz[act])))
-                        qp.y[self.m + act[still]] += hmod.rho * qp.x[act[still]]
+            self.soc_exact = direct is not None
+            if direct is not None:
+                qp = direct
+                ymax = float(np.max(np.abs(qp.y), initial=0.0))
+            elif not elastic:
+                # with face steps OSQP only proposes the active set; its own polish runs only if the
+                # face step fails
+                face_first = s["polish"] and self.bfgs is None and s["face_step"]
+
+                def convex_qp(polish):
+                    res = self.solve_qp(P, q, A, l, u, d_prev, y0, eps, polish=polish)
+                    if self.barrier and ((not res.ok) or self.qp_ymax(res) > self.Y_BIG * gmax):
+                        # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
+                        # barrier bounds to the barrier and the line search's fraction to the boundary
+                        lz[self.blo], uz[self.bhi] = -self.radius, self.radius
+                        l[self.m:], u[self.m:] = lz, uz
+                        res = self.solve_qp(P, q, A, l, u, d_prev, y0, eps, polish=polish)
+                    if res.ok and hmod.rho:
+                        self.undo_rho(res, hmod.rho, J, act, lz, uz)
+                    return res
+
+                qp = convex_qp(polish=not face_first)
+                if face_first and qp.ok:
+                    exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale)
+                    qp = exact if exact is not None else convex_qp(polish=True)
+                ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
-                        and restorations < 3 and self.radius >= 1.0:
+                        and restorations < 3 and self.radius >= min(1.0, s["trust_radius"]):
                     if s["verbose"]:
                         print(f"       restoration phase: QP {qp.status}, |y| = {ymax:.1e}", file=self.out)
                     restorations += 1
@@ -375,6 +581,11 @@ class _Run:
                         break
                     if self.violation(g_r) < self.violation(g):
                         z, g = z_r, g_r
+                        if self.barrier:
+                            z = self.push_interior(z)
+                            g = self.evaluate(z)[1]
+                            self.zl = self.barrier / (z[self.blo] - self.lbz[self.blo])
+                            self.zu = self.barrier / (self.ubz[self.bhi] - z[self.bhi])
                         f, _ = self.evaluate(z)
                         grad, J = self.derivatives(z)
                         lam_g = self.least_squares_multipliers(grad, J)
@@ -393,8 +604,10 @@ class _Run:
                 self.stats["elastic_iterations"] += 1
                 viol = self.violation(g)
                 nu_e = self.nu_elastic * gmax
-                fres, _, _, lin_inf = self.elastic_qp(P, grad, J, self.lbg - g, self.ubg - g, lz, uz, 1.0,
-                                                      feasibility_only=True)
+                # how far the linearised violation can be reduced at all: within the bounds, not
+                # within the trust region (a small region must not make a problem look infeasible)
+                fres, _, _, lin_inf = self.elastic_qp(P, grad, J, self.lbg - g, self.ubg - g, self.lbz - z,
+                                                      self.ubz - z, 1.0, feasibility_only=True)
                 if viol > s["tol"] and fres.ok and lin_inf >= (1 - 1e-6) * viol - 1e-12:
                     status = "infeasible"
                     break
@@ -416,14 +629,15 @@ class _Run:
             else:
                 elastic_streak = 0
             d, y = qp.x, qp.y
+            self.y_qp = y
             lam_g_new, lam_x_new = y[:self.m], y[self.m:]
             dnorm = float(np.max(np.abs(d), initial=0.0))
             if s["line_search"] == "filter":
-                accepted, trial, alpha = self.filter_search(z, f, g, d, P, grad, A, J, y)
+                accepted, trial, alpha = self.filter_search(z, f, g, d, P, q, A, J, y)
                 nu = 0.0
             else:
                 accepted, trial, alpha, nu = self.merit_search(z, f, g, d, P, grad, A, J, y, nu, lam_g_new, elastic)
-            if accepted and alpha == 1.0:
+            if accepted and alpha >= self.alpha_max:
                 mu = max(mu * 0.1, 1e-12)
                 if dnorm >= 0.9 * self.radius:
                     self.radius = min(2.0 * self.radius, 1e6)
@@ -431,6 +645,7 @@ class _Run:
                 self.radius = max(alpha * dnorm, 1e-6)
                 if alpha < 0.1:
                     mu = min(mu * 10.0, 1e8)
+            self.skip_direct = not accepted and direct is not None
             if not accepted and self.radius > 1e-6:
                 self.radius = max(0.1 * min(self.radius, dnorm), 1e-6)  # retry with a smaller model region
                 self.stats["trust_region_reductions"] = self.stats.get("trust_region_reductions", 0) + 1
@@ -445,11 +660,23 @@ class _Run:
             z, f, g = trial
             lam_g, lam_x = lam_g_new, lam_x_new
             grad, J = self.derivatives(z)
+            if self.barrier:
+                # bound multipliers: the primal-dual ones plus the QP's (of the fraction-to-boundary bounds)
+                self.update_bound_duals(z_old, z)
+                lam_x = lam_x + self.bound_multipliers()
             if self.bfgs is not None:
                 self.bfgs_update(z - z_old, grad + J.T @ lam_g - (grad_old + J_old.T @ lam_g))
             d_prev = d
             kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
             self.log(k, f, kkt, dnorm, alpha, f + nu * self.violation(g), qp, hmod, elastic)
+            if self.barrier and max(kkt.primal, kkt.stationarity, self.barrier_complementarity(z)) \
+                    <= 10.0 * self.barrier:
+                # barrier subproblem solved well enough: decrease mu superlinearly (W&B 2006, Eq. 7);
+                # below the KKT tolerance the barrier is dropped and the iteration is plain SQP
+                self.barrier = min(0.2 * self.barrier, self.barrier ** 1.5)
+                if self.barrier < 0.1 * s["tol"]:
+                    self.barrier = 0.0
+                self.filter = []
             if elastic_streak > 100:
                 status = "infeasible"
                 break
@@ -582,36 +809,43 @@ class _Run:
         A trial point is accepted if the filter accepts it and it either decreases the violation
         ``theta`` or the objective sufficiently (h-type, which augments the filter) or, when the
         switching condition holds at an almost feasible point, satisfies Armijo on ``f`` (f-type).
+        During the interior start ``f`` is the barrier objective and ``grad`` its gradient.
         """
         g_th, g_f, s_th, s_f = 1e-5, 1e-5, 1.1, 2.3
         theta = self.violation(g)
+        f = f + self.barrier_value(z)
         gd = float(grad @ d)
         tol_round = 10 * np.finfo(float).eps * max(1.0, abs(f))
-        alpha, tried_soc = 1.0, not self.s["second_order_correction"]
+        alpha, tried_soc = self.fraction_to_boundary(z, d), not self.s["second_order_correction"]
+        alpha_max = self.alpha_max = alpha
+
+        def judge(zt, ft, gt, alpha):
+            ftb = ft + self.barrier_value(zt)
+            if not (math.isfinite(ftb) and np.all(np.isfinite(gt))):
+                return "", math.inf
+            tht = self.violation(gt)
+            return self.filter_test(theta, f, tht, ftb, alpha, gd, g_th, g_f, s_th, s_f, tol_round), tht
+
         while alpha >= self.ALPHA_MIN:
             zt = np.clip(z + alpha * d, self.lbz, self.ubz)
             ft, gt = self.evaluate(zt)
-            if math.isfinite(ft) and np.all(np.isfinite(gt)):
-                tht = self.violation(gt)
-                kind = self.filter_test(theta, f, tht, ft, alpha, gd, g_th, g_f, s_th, s_f, tol_round)
-                if kind:
-                    if kind == "h":
-                        self.filter.append(((1 - g_th) * theta, f - g_f * theta))
-                    return True, (zt, ft, gt), alpha
-                if alpha == 1.0 and not tried_soc and tht >= theta and tht > 0:
-                    tried_soc = True
-                    soc = self.second_order_correction(P, grad, A, J, z, d, gt, y)
-                    if soc is not None:
-                        zs = np.clip(z + soc, self.lbz, self.ubz)
-                        fs, gs = self.evaluate(zs)
-                        if math.isfinite(fs) and np.all(np.isfinite(gs)):
-                            kind = self.filter_test(theta, f, self.violation(gs), fs, 1.0, gd, g_th, g_f, s_th,
-                                                    s_f, tol_round)
-                            if kind:
-                                self.stats["second_order_corrections"] += 1
-                                if kind == "h":
-                                    self.filter.append(((1 - g_th) * theta, f - g_f * theta))
-                                return True, (zs, fs, gs), 1.0
+            kind, tht = judge(zt, ft, gt, alpha)
+            if kind:
+                if kind == "h":
+                    self.filter.append(((1 - g_th) * theta, f - g_f * theta))
+                return True, (zt, ft, gt), alpha
+            if alpha == alpha_max and not tried_soc and math.isfinite(tht) and tht >= theta and tht > 0:
+                tried_soc = True
+                soc = self.second_order_correction(P, grad, A, J, z, d, gt, y)
+                if soc is not None:
+                    zs = np.clip(z + soc, self.lbz, self.ubz)
+                    fs, gs = self.evaluate(zs)
+                    kind, _ = judge(zs, fs, gs, 1.0)
+                    if kind:
+                        self.stats["second_order_corrections"] += 1
+                        if kind == "h":
+                            self.filter.append(((1 - g_th) * theta, f - g_f * theta))
+                        return True, (zs, fs, gs), 1.0
             self.stats["backtracks"] += 1
             alpha *= 0.5
         return False, None, alpha
@@ -636,6 +870,9 @@ class _Run:
         Jd = J @ d
         l = np.concatenate([self.lbg - g_trial + Jd, self.lbz - z])
         u = np.concatenate([self.ubg - g_trial + Jd, self.ubz - z])
+        if self.soc_exact:  # P is the exact Hessian on the face: not for OSQP
+            res = active_set_polish(P, grad, A, l, u, d, y, max_iter=10)
+            return res.x if res is not None else None
         res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9)
         return res.x if res.ok and np.all(np.isfinite(res.x)) else None
 
