@@ -5,7 +5,6 @@ counts side by side so the growth of the build time with N can be read off one r
 """
 import pytest
 
-
 import octrans as oc
 from octrans.solvers.ipopt import Ipopt
 from octrans.transcriptions import HermiteSimpson, Trapezoidal

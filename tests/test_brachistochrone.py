@@ -1,9 +1,9 @@
 """The brachistochrone against the cycloid's known optimum."""
 import numpy as np
 import pytest
+from conftest import BRACHISTOCHRONE_TF
 
 import octrans as oc
-from conftest import BRACHISTOCHRONE_TF
 
 
 @pytest.mark.parametrize("scheme, rtol", [

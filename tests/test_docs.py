@@ -9,7 +9,7 @@ TUTORIALS = ["getting-started.md", "tether.md", "pseudospectral.md", "solvers.md
 
 
 def code_blocks(path: Path) -> list[str]:
-    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.DOTALL)
 
 
 def run_blocks(path: Path, tmp_path, monkeypatch) -> None:

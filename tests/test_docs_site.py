@@ -30,8 +30,9 @@ def test_page_runs(name, tmp_path, monkeypatch):
 
 # ----------------------------------------------------------------------------- the example plugin
 def test_example_plugin_is_registered():
-    from octrans.registry import lookup
     from octrans_example import BackwardEuler, zermelo
+
+    from octrans.registry import lookup
 
     assert "backward-euler" in oc.transcriptions()
     assert "zermelo" in oc.problems()
@@ -89,7 +90,7 @@ def test_backward_euler_reports_the_first_interval_control():
 
 # ----------------------------------------------------------------------------- the site
 def _nav_files(config: str) -> list[str]:
-    return re.findall(r"^\s*-\s*[^:\n]+:\s*(\S+\.md)\s*$", config, flags=re.M)
+    return re.findall(r"^\s*-\s*[^:\n]+:\s*(\S+\.md)\s*$", config, flags=re.MULTILINE)
 
 
 def test_mkdocs_build_strict(tmp_path):

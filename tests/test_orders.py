@@ -57,7 +57,14 @@ def test_structured_hessian_equals_casadis():
     import casadi as ca
 
     from octrans.sparse import casadi_to_scipy
-    from octrans.transcriptions import LG, LGL, LGR, HermiteSimpson, HermiteSimpsonSeparated, Trapezoidal
+    from octrans.transcriptions import (
+        LG,
+        LGL,
+        LGR,
+        HermiteSimpson,
+        HermiteSimpsonSeparated,
+        Trapezoidal,
+    )
 
     p = oc.Problem("mixed")  # free tf, a parameter, a path constraint, an event and an integral
     x = p.state("x", initial=0.0)

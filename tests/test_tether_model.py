@@ -11,10 +11,9 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
-
 from octrans_tether import model
 from octrans_tether.model import TetherParameters
+from scipy.integrate import solve_ivp
 
 MU = 3.986004418e14
 P = TetherParameters()

@@ -324,6 +324,19 @@ class _Run:
         self.t_qp += time.perf_counter() - t
         return res
 
+    def convex_qp(self, P, q, A, l, u, lz, uz, x0, y0, eps, gmax, rho, J, act, polish):
+        """The QP with the convexified ``P`` by OSQP (+ polish), multipliers of the unmodified QP."""
+        res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish)
+        if self.barrier and ((not res.ok) or self.qp_ymax(res) > self.Y_BIG * gmax):
+            # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
+            # barrier bounds to the barrier and the line search's fraction to the boundary
+            lz[self.blo], uz[self.bhi] = -self.radius, self.radius
+            l[self.m:], u[self.m:] = lz, uz
+            res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish)
+        if res.ok and rho:
+            self.undo_rho(res, rho, J, act, lz, uz)
+        return res
+
     @staticmethod
     def qp_ymax(res: QPResult) -> float:
         return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
@@ -551,22 +564,11 @@ class _Run:
                 # face step fails
                 face_first = s["polish"] and self.bfgs is None and s["face_step"]
 
-                def convex_qp(polish):
-                    res = self.solve_qp(P, q, A, l, u, d_prev, y0, eps, polish=polish)
-                    if self.barrier and ((not res.ok) or self.qp_ymax(res) > self.Y_BIG * gmax):
-                        # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
-                        # barrier bounds to the barrier and the line search's fraction to the boundary
-                        lz[self.blo], uz[self.bhi] = -self.radius, self.radius
-                        l[self.m:], u[self.m:] = lz, uz
-                        res = self.solve_qp(P, q, A, l, u, d_prev, y0, eps, polish=polish)
-                    if res.ok and hmod.rho:
-                        self.undo_rho(res, hmod.rho, J, act, lz, uz)
-                    return res
-
-                qp = convex_qp(polish=not face_first)
+                args = (P, q, A, l, u, lz, uz, d_prev, y0, eps, gmax, hmod.rho, J, act)
+                qp = self.convex_qp(*args, polish=not face_first)
                 if face_first and qp.ok:
                     exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale)
-                    qp = exact if exact is not None else convex_qp(polish=True)
+                    qp = exact if exact is not None else self.convex_qp(*args, polish=True)
                 ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
                         and restorations < 3 and self.radius >= min(1.0, s["trust_radius"]):
