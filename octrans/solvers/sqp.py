@@ -164,6 +164,7 @@ class _Run:
         self.elastic_backend = None
         self.face_delta = 0.0
         self.skip_direct = False
+        self.barrier_dropped_at = -2
         self.alpha_max = 1.0  # the line search's first trial (below 1 by the fraction to the boundary)
         self.y_qp = None  # the last accepted QP's multipliers (its active set seeds the next face step)
         self.nu_elastic = 100.0
@@ -480,13 +481,27 @@ class _Run:
         elastic_streak = 0
         restorations = 0
         best_acceptable = None
+        converged_at = None
         k = 0
         status = "max_iterations"
         for k in range(s["max_iter"] + 1):
-            if kkt.max <= s["tol"]:
+            if converged_at is not None and (kkt.max < 0.1 * converged_at[5].max or k >= converged_at[6] + 5):
+                if kkt.max >= converged_at[5].max:  # the plain SQP steps did not improve it: keep that point
+                    z, f, g, lam_g, lam_x, kkt = converged_at[:6]
                 status = "converged"
                 self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
                 break
+            if kkt.max <= s["tol"] and converged_at is None:
+                if self.barrier or self.barrier_dropped_at == k - 1:
+                    # converged with the barrier still on (complementarity ~ mu): drop it and let a
+                    # few plain SQP steps on the true bounds finish, keeping this point if they do not
+                    converged_at = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt, k)
+                    self.barrier = 0.0
+                    self.filter = []
+                else:
+                    status = "converged"
+                    self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
+                    break
             if kkt.max <= s["acceptable_tol"]:
                 best_acceptable = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt)
             if k == s["max_iter"]:
@@ -678,10 +693,14 @@ class _Run:
                 self.barrier = min(0.2 * self.barrier, self.barrier ** 1.5)
                 if self.barrier < 0.1 * s["tol"]:
                     self.barrier = 0.0
+                    self.barrier_dropped_at = k
                 self.filter = []
             if elastic_streak > 100:
                 status = "infeasible"
                 break
+        if converged_at is not None and status != "converged":
+            z, f, g, lam_g, lam_x, kkt = converged_at[:6]
+            status = "converged"
         if status in ("max_iterations", "time_limit", "line_search_failed") and best_acceptable is not None \
                 and best_acceptable[5].max < kkt.max:
             z, f, g, lam_g, lam_x, kkt = best_acceptable
