@@ -34,27 +34,36 @@ def test_textbook(benchmark, case, scheme, solver):
 
 
 TETHER = [("boost", False), ("boost", True), ("deboost", False), ("deboost", True)]
+# our SQP as it comes, and with the options for bang-bang problems (docs/solvers.md)
+TETHER_SOLVERS = {
+    "ipopt": ("ipopt", {}),
+    "sqp": ("sqp", {"max_iter": 400}),
+    "sqp-bangbang": ("sqp", {"interior_start": True, "face_step": True, "trust_radius": 0.5}),
+}
 
 
-@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("solver", list(TETHER_SOLVERS))
 @pytest.mark.parametrize("case", TETHER, ids=lambda c: f"{c[0]}-{'librating' if c[1] else 'rigid'}")
 def test_tether_400(benchmark, case, solver):
     maneuver, librations = case
     benchmark.group = f"tether-{maneuver}-{'librating' if librations else 'rigid'}"
     problem = oc.problem("tether", maneuver=maneuver, librations=librations)
+    name, options = TETHER_SOLVERS[solver]
     sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
-                             kwargs={"nodes": 400, "solver": solver, "solver_options": {"max_iter": 400} if solver == "sqp" else {}},
+                             kwargs={"nodes": 400, "solver": name, "solver_options": options},
                              rounds=1, iterations=1)
     benchmark.extra_info["delta_a_km"] = (sol.states["a"][-1] - 1) * 6878.0
     _record(benchmark, sol)
 
 
-@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("solver", list(TETHER_SOLVERS))
 def test_tether_warm_resolve(benchmark, solver):
     """Re-solve after the current bound changes 4.0 -> 3.9 A, warm-started from the 4.0 A solution."""
     benchmark.group = "tether-warm-resolve"
-    base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=solver)
+    name, options = TETHER_SOLVERS[solver]
+    base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=name, solver_options=options)
     problem = oc.problem("tether", current_max=3.9)
     sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
-                             kwargs={"nodes": 400, "solver": solver, "guess": base}, rounds=1, iterations=1)
+                             kwargs={"nodes": 400, "solver": name, "solver_options": options, "guess": base},
+                             rounds=1, iterations=1)
     _record(benchmark, sol)

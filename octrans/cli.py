@@ -12,7 +12,7 @@ from .errors import OctransError
 
 def _param(text: str) -> tuple[str, object]:
     if "=" not in text:
-        raise argparse.ArgumentTypeError(f"--param takes NAME=VALUE, got {text!r}")
+        raise argparse.ArgumentTypeError(f"--param and --option take NAME=VALUE, got {text!r}")
     key, value = text.split("=", 1)
     try:
         return key, ast.literal_eval(value)
@@ -53,7 +53,8 @@ def cmd_solve(args) -> int:
     if args.degree is not None:
         mesh["degree"] = args.degree
     print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
-    sol = api.solve(problem, transcription=args.transcription, solver=args.solver, verbose=not args.quiet, **mesh)
+    sol = api.solve(problem, transcription=args.transcription, solver=args.solver,
+                    solver_options=dict(args.option or []), verbose=not args.quiet, **mesh)
     sys.stdout.flush()
     print()
     print(sol.summary())
@@ -72,7 +73,7 @@ def cmd_reproduce(args) -> int:
     from .reproduce import reproduce
 
     return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
-                     solver=args.solver, verbose=not args.quiet)
+                     solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet)
 
 
 def cmd_compare(args) -> int:
@@ -93,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--segments", type=int, default=None)
     p.add_argument("--degree", type=int, default=None)
     p.add_argument("--solver", "-s", default="ipopt")
+    p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
     p.add_argument("--param", "-p", type=_param, action="append", help="problem parameter NAME=VALUE")
     p.add_argument("--out", "-o", default=None, help="folder for the solution file and a figure")
     p.add_argument("--quiet", "-q", action="store_true", help="no line per iteration")
@@ -106,6 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--refine", type=int, nargs="*", default=None,
                    help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
     p.add_argument("--solver", default="ipopt")
+    p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("compare", help="schemes x solvers x meshes on a problem, against a reference")
     p.add_argument("problem")

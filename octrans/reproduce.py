@@ -26,9 +26,11 @@ def case_slug(maneuver: str, librations: bool) -> str:
 
 
 def solve_case(maneuver: str, librations: bool, nodes: int, *, field_radius: str = "orbit",
-               solver: str = "ipopt", guess=None, verbose: bool = True, **params):
+               solver: str = "ipopt", solver_options: dict | None = None, guess=None, verbose: bool = True,
+               **params):
     problem = api.problem("tether", maneuver=maneuver, librations=librations, field_radius=field_radius, **params)
-    sol = api.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, guess=guess, verbose=verbose)
+    sol = api.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, solver_options=solver_options,
+                    guess=guess, verbose=verbose)
     return problem, sol
 
 
@@ -116,7 +118,8 @@ def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
 
 
 def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, field_radius: str = "orbit",
-              refine: list[int] | None = None, solver: str = "ipopt", verbose: bool = True) -> int:
+              refine: list[int] | None = None, solver: str = "ipopt", solver_options: dict | None = None,
+              verbose: bool = True) -> int:
     """Solve the paper's four cases, print the table, write figures and solution files to ``out``."""
     from octrans_tether import PAPER
 
@@ -128,7 +131,7 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
         label = case_label(maneuver, librations)
         print(f"[{k}/4] {label}: compressed Hermite–Simpson, {nodes} nodes, {solver} ...", flush=True)
         problem, sol = solve_case(maneuver, librations, nodes, field_radius=field_radius, solver=solver,
-                                  verbose=verbose)
+                                  solver_options=solver_options, verbose=verbose)
         solutions[(maneuver, librations)] = (problem, sol)
         row = case_report(problem, sol, PAPER[(maneuver, librations)])
         rows.append((label, row))
@@ -158,7 +161,7 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
             for n in refine:
                 print(f"refining {case_label(maneuver, librations)} on {n} nodes ...", flush=True)
                 _, fine = solve_case(maneuver, librations, n, field_radius=field_radius, solver=solver,
-                                     guess=guess, verbose=False)
+                                     solver_options=solver_options, guess=guess, verbose=False)
                 values.append((fine.states["a"][-1] - 1) * a0_km)
                 guess = fine
             lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")

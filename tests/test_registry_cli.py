@@ -66,3 +66,11 @@ def test_cli_reports_errors_cleanly():
     r = _run("solve", "nope")
     assert r.returncode == 2
     assert "unknown problem 'nope'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_solver_options():
+    ok = _run("solve", "double-integrator", "--solver", "sqp", "-O", "tol=1e-10", "-O", "face_step=True", "-q")
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    bad = _run("solve", "double-integrator", "--solver", "sqp", "-O", "tolerance=1e-10", "-q")
+    assert bad.returncode != 0
+    assert "tolerance" in bad.stderr and "tol" in bad.stderr and "Traceback" not in bad.stderr
