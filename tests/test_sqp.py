@@ -223,3 +223,19 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     # d3 free and q = 0: the stationary point is d = (-1, -2, 4) with d'Hd = -2 < 0 -> refused
     l[3], u[3] = -10.0, 10.0
     assert run.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
+
+
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
+def test_bang_bang_options_on_the_minimum_time_double_integrator(scheme):
+    """Bang-bang, t_f* = 2 (analytic): the interior start + face steps reach the same KKT point
+    as the plain SQP, within the discretisation error of 2, with residuals far below IPOPT's."""
+    p = oc.problem("double-integrator")
+    plain = oc.solve(p, scheme, nodes=41, solver="sqp")
+    bang = oc.solve(p, scheme, nodes=41, solver="sqp",
+                    solver_options={"interior_start": True, "face_step": True, "trust_radius": 0.5})
+    ip = oc.solve(p, scheme, nodes=41, solver="ipopt")
+    assert bang.success, bang.message
+    assert bang.objective == pytest.approx(2.0, abs=2e-3)
+    assert bang.objective == pytest.approx(plain.objective, rel=1e-10)
+    assert bang.objective <= ip.objective + 1e-9  # IPOPT stops at a barrier residual above the optimum
+    assert bang.kkt_residuals().max < 1e-10
