@@ -64,7 +64,12 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
     upper &= ~lower
     Pc = sp.csc_matrix(P)
+    seen = set()
     for it in range(max_iter):
+        key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
+        if key in seen:  # the active-set iteration cycles (nearly degenerate constraints): give up now
+            return None
+        seen.add(key)
         active = eq | lower | upper
         idx = np.flatnonzero(active)
         b = np.where(lower[idx] | eq[idx], l[idx], u[idx])
