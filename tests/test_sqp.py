@@ -101,6 +101,12 @@ def test_polish_matches_a_dense_direct_solve(seed):
     prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
     np.testing.assert_allclose(pol.x, x.value, atol=1e-7)
     assert pol.residual < 1e-9 < qp_residual(P, q, A, l, u, rough.x, rough.y)
+    # the same with the active bounds eliminated instead of added as rows (rows 40.. are I)
+    elim = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40)
+    assert elim is not None
+    np.testing.assert_allclose(elim.x, pol.x, atol=1e-10)
+    np.testing.assert_allclose(elim.y, pol.y, atol=1e-9)
+    assert elim.residual < 1e-9
 
 
 def test_elastic_qp_on_inconsistent_linearisation():
@@ -209,7 +215,7 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     negative curvature along it is refused.  (The test is on the step, as in Chiang & Zavala's
     inertia-free method, not an inertia check of the whole face.)"""
     run = _run(hs071(), face_step=True)
-    run.n = 3
+    run.n, run.m = 3, 1  # one general row, then the bound rows (the identity)
     H = sp.csc_matrix(np.diag([2.0, 1.0, -0.5]))
     q = np.array([1.0, -1.0, -3.0])
     A = sp.csc_matrix(np.vstack([np.ones((1, 3)), np.eye(3)]))

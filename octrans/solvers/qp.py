@@ -51,8 +51,14 @@ def qp_residual(P, q, A, l, u, x, y) -> float:
     return float(max(prim, dual, comp))
 
 
-def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11) -> QPResult | None:
-    """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc)."""
+def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
+                      bound_rows: int | None = None) -> QPResult | None:
+    """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc).
+
+    ``bound_rows=r0`` says that rows ``r0 .. r0+n-1`` of ``A`` are the identity (the variable
+    bounds, as in the SQP's QP): the variables at an active bound are then eliminated from the
+    KKT system instead of adding a row each, and their multipliers recovered from stationarity.
+    """
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
     Ax = A @ x
@@ -71,12 +77,24 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             return None
         seen.add(key)
         active = eq | lower | upper
-        idx = np.flatnonzero(active)
-        b = np.where(lower[idx] | eq[idx], l[idx], u[idx])
+        bvals = np.where(lower | eq, l, u)
+        if bound_rows is None:
+            idx, fixed = np.flatnonzero(active), np.zeros(n, dtype=bool)
+        else:
+            general = active.copy()
+            general[bound_rows:bound_rows + n] = False
+            idx = np.flatnonzero(general)
+            fixed = active[bound_rows:bound_rows + n]
+        free = np.flatnonzero(~fixed)
+        xs = np.zeros(n)
+        xs[fixed] = bvals[bound_rows:bound_rows + n][fixed] if bound_rows is not None else 0.0
         Aw = A[idx]
-        K = sp.bmat([[Pc + reg * sp.identity(n), Aw.T], [Aw, -reg * sp.identity(idx.size)]], format="csc")
-        K0 = sp.bmat([[Pc, Aw.T], [Aw, None]], format="csc")
-        rhs = np.concatenate([-q, b])
+        Pf = Pc[free][:, free] if fixed.any() else Pc
+        Awf = Aw[:, free] if fixed.any() else Aw
+        nf = free.size
+        K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
+        K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
+        rhs = np.concatenate([-q[free] - (Pc @ xs)[free], bvals[idx] - Aw @ xs])
         try:
             lu = splu(K)
         except RuntimeError:
@@ -89,9 +107,11 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             sol = sol + lu.solve(r)
         if not np.all(np.isfinite(sol)):
             return None
-        xs = sol[:n]
+        xs[free] = sol[:nf]
         ys = np.zeros(m)
-        ys[idx] = sol[n:]
+        ys[idx] = sol[nf:]
+        if fixed.any():  # the eliminated bounds' multipliers from stationarity P x + q + A'y = 0
+            ys[bound_rows + np.flatnonzero(fixed)] = -(Pc @ xs + q + A.T @ ys)[fixed]
         Ax = A @ xs
         tol_p = 1e-9 * np.maximum(1.0, np.abs(Ax))
         viol_lo = ~active & (l > -INF) & (Ax < l - tol_p)

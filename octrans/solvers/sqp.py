@@ -293,7 +293,7 @@ class _Run:
         return lam
 
     # -- QP -----------------------------------------------------------------------
-    def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None, polish=None) -> QPResult:
+    def solve_qp(self, P, q, A, l, u, x0, y0, eps, backend=None, polish=None, bound_rows=None) -> QPResult:
         """OSQP (or cvxpy) then our polish.  With the polish on, OSQP only has to find the active
         set, so it starts at a loose tolerance and is tightened (warm-started) only if the polish
         fails — the inexact-SQP economy that makes first-order QP solvers usable here."""
@@ -311,7 +311,7 @@ class _Run:
             if not (polish and finite and res.status in ("solved", "solved_inaccurate", "max_iterations")):
                 break
             self.stats["polish_attempts"] += 1
-            pol = active_set_polish(P, q, A, l, u, res.x, res.y, max_iter=15)
+            pol = active_set_polish(P, q, A, l, u, res.x, res.y, max_iter=15, bound_rows=bound_rows)
             if pol is not None and pol.residual <= max(res.residual, 1e-9 * (1 + float(np.max(np.abs(q))))):
                 self.stats["polish_successes"] += 1
                 res = pol
@@ -327,13 +327,13 @@ class _Run:
 
     def convex_qp(self, P, q, A, l, u, lz, uz, x0, y0, eps, gmax, rho, J, act, polish):
         """The QP with the convexified ``P`` by OSQP (+ polish), multipliers of the unmodified QP."""
-        res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish)
+        res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish, bound_rows=self.m)
         if self.barrier and ((not res.ok) or self.qp_ymax(res) > self.Y_BIG * gmax):
             # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
             # barrier bounds to the barrier and the line search's fraction to the boundary
             lz[self.blo], uz[self.bhi] = -self.radius, self.radius
             l[self.m:], u[self.m:] = lz, uz
-            res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish)
+            res = self.solve_qp(P, q, A, l, u, x0, y0, eps, polish=polish, bound_rows=self.m)
         if res.ok and rho:
             self.undo_rho(res, rho, J, act, lz, uz)
         return res
@@ -371,7 +371,7 @@ class _Run:
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye
-                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10)
+                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
                     self.stats["face_step_failures"] = self.stats.get("face_step_failures", 0) + 1
                     return None
@@ -892,9 +892,9 @@ class _Run:
         l = np.concatenate([self.lbg - g_trial + Jd, self.lbz - z])
         u = np.concatenate([self.ubg - g_trial + Jd, self.ubz - z])
         if self.soc_exact:  # P is the exact Hessian on the face: not for OSQP
-            res = active_set_polish(P, grad, A, l, u, d, y, max_iter=10)
+            res = active_set_polish(P, grad, A, l, u, d, y, max_iter=10, bound_rows=self.m)
             return res.x if res is not None else None
-        res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9)
+        res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9, bound_rows=self.m)
         return res.x if res.ok and np.all(np.isfinite(res.x)) else None
 
     def bfgs_update(self, s_vec, y_vec):
