@@ -26,7 +26,8 @@ Two options for bang-bang (LP-like) problems, off by default:
    that face is re-solved with the exact Hessian by the active-set polish and kept if it passes
    the inertia-free curvature test of Chiang & Zavala (Comput. Optim. Appl. 64, 2016); the next
    iteration first tries the face step on the previous active set without OSQP.  On the tether
-   the shift that OSQP's ``P`` needs would otherwise make the iteration crawl.
+   the shift that OSQP's ``P`` needs would otherwise make the iteration crawl.  Cold starts only:
+   from a warm start's active set the polish keeps failing on the bounds that must move.
 7. ``interior_start``: the first iterations minimise the log-barrier problem of the variable
    bounds, with the primal-dual barrier Hessian, bound multipliers and fraction-to-boundary rule
    of Wächter & Biegler (Math. Program. 106, 2006, Eqs. 7, 12-16) and the barrier parameter
@@ -179,6 +180,9 @@ class _Run:
         interior = settings["interior_start"] and settings["line_search"] == "filter" \
             and settings["hessian"] == "exact" and nlp.lam_g0 is None
         self.barrier = float(settings["barrier_init"]) if interior else 0.0
+        # face steps are for cold starts too: from a warm start's active set the polish keeps
+        # failing on the bounds that must move (tether 4.0 -> 3.9 A: 11 s with, 4 s without)
+        self.face_steps = bool(settings["face_step"]) and nlp.lam_g0 is None
         self.bfgs = None
         if settings["hessian"] == "bfgs":
             if self.n > 3000:
@@ -474,8 +478,6 @@ class _Run:
                 fresh = kkt_residuals(z, g, grad, J, lam_ls, np.zeros(self.n), self.lbz, self.ubz, self.lbg, self.ubg)
                 if fresh.max < given.max:
                     lam_g, lam_x = lam_ls, np.zeros(self.n)
-                else:  # the first QP is a face step on the previous solution's active set
-                    self.y_qp = np.concatenate([lam_g, lam_x])
         self.log_header()
         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
         elastic_streak = 0
@@ -537,7 +539,7 @@ class _Run:
                 if self.barrier:
                     H = H + sp.diags(bdiag, format="csc")
                 H_mu = H + mu * sp.identity(self.n, format="csc")
-                if s["polish"] and s["face_step"] and self.y_qp is not None and not self.skip_direct:
+                if s["polish"] and self.face_steps and self.y_qp is not None and not self.skip_direct:
                     # the active set of the last QP, corrected by the polish with the exact Hessian:
                     # where the active set settles this is the whole QP solve (no convexification)
                     direct = self.face_step(H_mu, q, A, l, u, d_prev if d_prev is not None else np.zeros(self.n),
@@ -577,7 +579,7 @@ class _Run:
             elif not elastic:
                 # with face steps OSQP only proposes the active set; its own polish runs only if the
                 # face step fails
-                face_first = s["polish"] and self.bfgs is None and s["face_step"]
+                face_first = s["polish"] and self.bfgs is None and self.face_steps
 
                 args = (P, q, A, l, u, lz, uz, d_prev, y0, eps, gmax, hmod.rho, J, act)
                 qp = self.convex_qp(*args, polish=not face_first)
