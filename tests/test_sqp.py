@@ -245,3 +245,22 @@ def test_bang_bang_options_on_the_minimum_time_double_integrator(scheme):
     assert bang.objective == pytest.approx(plain.objective, rel=1e-10)
     assert bang.objective <= ip.objective + 1e-9  # IPOPT stops at a barrier residual above the optimum
     assert bang.kkt_residuals().max < 1e-10
+
+
+def _box_nlp():
+    """``min z0 + z1 + 0.1 z0^2`` on [0, 1]^2 with an inactive ``z0^2 + z1^2 <= 10``: the optimum
+    (0, 0) has every variable at a bound (an empty KKT system in the polish)."""
+    z = ca.MX.sym("z", 2)
+    V, C = Layout(), Layout()
+    V.add("z", (2, 1))
+    C.add("g", (1, 1))
+    return NLP(z, z[0] + z[1] + 0.1 * z[0] ** 2, ca.sumsqr(z), np.zeros(2), np.ones(2), np.array([-np.inf]),
+               np.array([10.0]), np.array([0.5, 0.5]), V, C)
+
+
+@pytest.mark.parametrize("options", [{}, {"face_step": True}, {"interior_start": True}])
+def test_every_variable_at_a_bound(options):
+    res = SQP(**options).solve(_box_nlp())
+    assert res.status == oc.Status.OPTIMAL, res.message
+    np.testing.assert_allclose(res.z, [0.0, 0.0], atol=1e-8)
+    np.testing.assert_allclose(res.lam_x, [-1.0, -1.0], atol=1e-7)  # the gradient at (0, 0), lower bounds

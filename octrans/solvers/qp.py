@@ -102,7 +102,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         sol = lu.solve(rhs)
         for _ in range(3):  # iterative refinement against the unregularised system
             r = rhs - K0 @ sol
-            if np.max(np.abs(r)) < 1e-14 * max(1.0, np.max(np.abs(rhs))):
+            if np.max(np.abs(r), initial=0.0) < 1e-14 * max(1.0, np.max(np.abs(rhs), initial=0.0)):
                 break
             sol = sol + lu.solve(r)
         if not np.all(np.isfinite(sol)):

@@ -608,7 +608,7 @@ class _Run:
                         f, _ = self.evaluate(z)
                         grad, J = self.derivatives(z)
                         lam_g = self.least_squares_multipliers(grad, J)
-                        lam_x = np.zeros(self.n)
+                        lam_x = self.bound_multipliers() if self.barrier else np.zeros(self.n)
                         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
                         nu = 0.0
                         continue
@@ -630,7 +630,7 @@ class _Run:
                 if viol > s["tol"] and fres.ok and lin_inf >= (1 - 1e-6) * viol - 1e-12:
                     status = "infeasible"
                     break
-                qp, d_el, y_el, slack = self.elastic_qp(P, grad, J, self.lbg - g, self.ubg - g, lz, uz, nu_e)
+                qp, d_el, y_el, slack = self.elastic_qp(P, q, J, self.lbg - g, self.ubg - g, lz, uz, nu_e)
                 if not qp.ok:
                     status = "qp_failed"
                     break
