@@ -87,7 +87,8 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             fixed = active[bound_rows:bound_rows + n]
         free = np.flatnonzero(~fixed)
         xs = np.zeros(n)
-        xs[fixed] = bvals[bound_rows:bound_rows + n][fixed] if bound_rows is not None else 0.0
+        if fixed.any():
+            xs[fixed] = bvals[bound_rows:bound_rows + n][fixed]
         Aw = A[idx]
         Pf = Pc[free][:, free] if fixed.any() else Pc
         Awf = Aw[:, free] if fixed.any() else Aw

@@ -146,7 +146,7 @@ class _Run:
         self.eq = self.lbg == self.ubg
         self.stats = {k: 0 for k in ("qp_iterations", "polish_successes", "polish_attempts", "backtracks",
                                      "second_order_corrections", "elastic_iterations", "hessian_modifications",
-                                     "evaluations")}
+                                     "evaluations", "face_steps", "face_step_failures", "face_curvature_failures")}
         self.t_eval = self.t_qp = self.t_hess = 0.0
         self.history: dict[str, list] = {k: [] for k in ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit",
                                                          "qp_status", "qp_iter", "hessian")}
@@ -171,7 +171,7 @@ class _Run:
         self.nu_elastic = 100.0
         self.elastic_mode = False
         # box trust region on the (scaled, so O(1)) step: grown after full steps at its edge, shrunk
-        # after failed line searches; the initial 0.5 keeps the first bang-bang steps from overshooting
+        # after failed line searches
         self.radius = float(settings["trust_radius"])
         self.blo = np.flatnonzero((self.lbz > -INF) & (self.lbz < self.ubz))
         self.bhi = np.flatnonzero((self.ubz < INF) & (self.lbz < self.ubz))
@@ -220,19 +220,28 @@ class _Run:
         return float(np.sum(np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)))
 
     # -- interior start: a vanishing log-barrier on the variable bounds -------------
+    def slacks(self, z):
+        """Distances of ``z`` to its finite lower and upper bounds (``blo`` and ``bhi``)."""
+        return z[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z[self.bhi]
+
+    @staticmethod
+    def max_step(v, dv, tau: float = 0.99) -> float:
+        """Largest ``alpha <= 1`` with ``v + alpha dv >= (1 - tau) v`` for ``v > 0`` (W&B 2006, Eq. 15)."""
+        neg = dv < 0
+        return min(1.0, float(np.min(-tau * v[neg] / dv[neg]))) if neg.any() else 1.0
+
     def barrier_value(self, z) -> float:
         """``-mu sum log(z - lbz) - mu sum log(ubz - z)`` over the finite, unequal bounds."""
         if not self.barrier:
             return 0.0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lo = z[self.blo] - self.lbz[self.blo]
-            hi = self.ubz[self.bhi] - z[self.bhi]
-            if np.any(lo <= 0) or np.any(hi <= 0):
-                return math.inf
-            return float(-self.barrier * (np.sum(np.log(lo)) + np.sum(np.log(hi))))
+        lo, hi = self.slacks(z)
+        if np.any(lo <= 0) or np.any(hi <= 0):
+            return math.inf
+        return float(-self.barrier * (np.sum(np.log(lo)) + np.sum(np.log(hi))))
 
-    def push_interior(self, z):
-        """Move ``z`` strictly inside its bounds (IPOPT's bound push, Wächter & Biegler 2006, Eq. 16)."""
+    def enter_interior(self, z):
+        """Move ``z`` strictly inside its bounds (IPOPT's bound push, Wächter & Biegler 2006, Eq. 16)
+        and start the bound multipliers on the central path, ``z_L = mu / s_L``."""
         z = z.copy()
         width = self.ubz - self.lbz
         with np.errstate(invalid="ignore"):
@@ -240,6 +249,8 @@ class _Run:
             hi_push = np.minimum(1e-2 * np.maximum(1.0, np.abs(self.ubz)), 1e-2 * width)
         z[self.blo] = np.maximum(z[self.blo], self.lbz[self.blo] + lo_push[self.blo])
         z[self.bhi] = np.minimum(z[self.bhi], self.ubz[self.bhi] - hi_push[self.bhi])
+        lo, hi = self.slacks(z)
+        self.zl, self.zu = self.barrier / lo, self.barrier / hi
         return z
 
     def barrier_derivatives(self, z):
@@ -247,8 +258,7 @@ class _Run:
         (Wächter & Biegler 2006, Eq. 13), a diagonal."""
         grad, diag = np.zeros(self.n), np.zeros(self.n)
         if self.barrier:
-            lo = z[self.blo] - self.lbz[self.blo]
-            hi = self.ubz[self.bhi] - z[self.bhi]
+            lo, hi = self.slacks(z)
             grad[self.blo] -= self.barrier / lo
             grad[self.bhi] += self.barrier / hi
             diag[self.blo] += self.zl / lo
@@ -259,15 +269,11 @@ class _Run:
         """Primal-dual step of the bound multipliers (W&B 2006, Eqs. 12, 15 and 16)."""
         mu = self.barrier
         dz = z_new - z_old
-        lo, hi = z_old[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z_old[self.bhi]
+        lo, hi = self.slacks(z_old)
         dzl = mu / lo - self.zl - self.zl / lo * dz[self.blo]
         dzu = mu / hi - self.zu + self.zu / hi * dz[self.bhi]
-        alpha = 1.0
-        for zv, dv in ((self.zl, dzl), (self.zu, dzu)):
-            neg = dv < 0
-            if neg.any():
-                alpha = min(alpha, float(np.min(-0.99 * zv[neg] / dv[neg])))
-        lo, hi = z_new[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z_new[self.bhi]
+        alpha = min(self.max_step(self.zl, dzl), self.max_step(self.zu, dzu))
+        lo, hi = self.slacks(z_new)
         self.zl = np.clip(self.zl + alpha * dzl, mu / (1e10 * lo), 1e10 * mu / lo)
         self.zu = np.clip(self.zu + alpha * dzu, mu / (1e10 * hi), 1e10 * mu / hi)
 
@@ -276,18 +282,12 @@ class _Run:
         barrier bound (W&B 2006, Eq. 15); 1 when the barrier is off."""
         if not self.barrier:
             return 1.0
-        alpha = 1.0
-        dl, dh = d[self.blo], d[self.bhi]
-        sl, sh = z[self.blo] - self.lbz[self.blo], self.ubz[self.bhi] - z[self.bhi]
-        if np.any(dl < 0):
-            alpha = min(alpha, float(np.min(-tau * sl[dl < 0] / dl[dl < 0])))
-        if np.any(dh > 0):
-            alpha = min(alpha, float(np.min(tau * sh[dh > 0] / dh[dh > 0])))
-        return alpha
+        lo, hi = self.slacks(z)
+        return min(self.max_step(lo, d[self.blo], tau), self.max_step(hi, -d[self.bhi], tau))
 
     def barrier_complementarity(self, z) -> float:
-        cl = np.abs(self.zl * (z[self.blo] - self.lbz[self.blo]) - self.barrier)
-        cu = np.abs(self.zu * (self.ubz[self.bhi] - z[self.bhi]) - self.barrier)
+        lo, hi = self.slacks(z)
+        cl, cu = np.abs(self.zl * lo - self.barrier), np.abs(self.zu * hi - self.barrier)
         return float(max(np.max(cl, initial=0.0), np.max(cu, initial=0.0)))
 
     def bound_multipliers(self) -> np.ndarray:
@@ -377,15 +377,15 @@ class _Run:
                 Pp = H + delta * eye
                 pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
-                    self.stats["face_step_failures"] = self.stats.get("face_step_failures", 0) + 1
+                    self.stats["face_step_failures"] += 1
                     return None
                 d = pol.x
                 if float(d @ (Pp @ d)) >= kappa * float(d @ d):
                     self.face_delta = delta
-                    self.stats["face_steps"] = self.stats.get("face_steps", 0) + 1
+                    self.stats["face_steps"] += 1
                     pol.info["face_delta"] = delta
                     return pol
-                self.stats["face_curvature_failures"] = self.stats.get("face_curvature_failures", 0) + 1
+                self.stats["face_curvature_failures"] += 1
                 delta *= 100.0
             return None
         finally:
@@ -447,9 +447,7 @@ class _Run:
         s = self.s
         z = np.clip(np.asarray(self.nlp.z0, float), self.lbz, self.ubz)
         if self.barrier:
-            z = self.push_interior(z)
-            self.zl = self.barrier / (z[self.blo] - self.lbz[self.blo])
-            self.zu = self.barrier / (self.ubz[self.bhi] - z[self.bhi])
+            z = self.enter_interior(z)
         lam_g = np.zeros(self.m) if self.nlp.lam_g0 is None else np.asarray(self.nlp.lam_g0, float).copy()
         lam_x = np.zeros(self.n) if self.nlp.lam_x0 is None else np.asarray(self.nlp.lam_x0, float).copy()
         f, g = self.evaluate(z)
@@ -520,8 +518,9 @@ class _Run:
             lz = np.maximum(self.lbz - z, -self.radius)  # a box trust region keeps the QP model honest
             uz = np.minimum(self.ubz - z, self.radius)
             if self.barrier:  # fraction to the boundary as QP bounds (Wächter & Biegler 2006, Eq. 15)
-                lz[self.blo] = np.maximum(lz[self.blo], -0.99 * (z[self.blo] - self.lbz[self.blo]))
-                uz[self.bhi] = np.minimum(uz[self.bhi], 0.99 * (self.ubz[self.bhi] - z[self.bhi]))
+                lo, hi = self.slacks(z)
+                lz[self.blo] = np.maximum(lz[self.blo], -0.99 * lo)
+                uz[self.bhi] = np.minimum(uz[self.bhi], 0.99 * hi)
             l = np.concatenate([self.lbg - g, lz])
             u = np.concatenate([self.ubg - g, uz])
             eps = float(np.clip(0.01 * kkt.max, 1e-10, 1e-4))
@@ -601,10 +600,8 @@ class _Run:
                     if self.violation(g_r) < self.violation(g):
                         z, g = z_r, g_r
                         if self.barrier:
-                            z = self.push_interior(z)
+                            z = self.enter_interior(z)
                             g = self.evaluate(z)[1]
-                            self.zl = self.barrier / (z[self.blo] - self.lbz[self.blo])
-                            self.zu = self.barrier / (self.ubz[self.bhi] - z[self.bhi])
                         f, _ = self.evaluate(z)
                         grad, J = self.derivatives(z)
                         lam_g = self.least_squares_multipliers(grad, J)
