@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import octrans as oc
 from octrans.nlp import NLP, Layout
 from octrans.solvers.convexify import Convexifier, is_positive_definite
-from octrans.solvers.qp import INF, OSQPBackend, active_set_polish, qp_residual
+from octrans.solvers.qp import INF, FaceKKT, OSQPBackend, active_set_polish, qp_residual
 from octrans.solvers.sqp import SQP
 
 
@@ -107,6 +107,48 @@ def test_polish_matches_a_dense_direct_solve(seed):
     np.testing.assert_allclose(elim.x, pol.x, atol=1e-10)
     np.testing.assert_allclose(elim.y, pol.y, atol=1e-9)
     assert elim.residual < 1e-9
+    # and with the KKT systems factorised by QDLDL on one fixed pattern (P is positive definite)
+    kkt = FaceKKT(P, A[:40])
+    fast = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40, kkt=kkt)
+    assert fast is not None and kkt.factorisations >= 1 and fast.info["inertia_ok"]
+    np.testing.assert_allclose(fast.x, pol.x, atol=1e-10)
+    np.testing.assert_allclose(fast.y, pol.y, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_face_kkt_against_dense_solve_and_inertia(seed):
+    """The embedded fixed-pattern KKT system == the reduced system solved densely, and its
+    inertia flag == whether the reduced Hessian Z'P_ff Z (Z a null-space basis of the active
+    rows on the free variables) is positive definite (Nocedal & Wright 2006, Thm 16.3)."""
+    import scipy.linalg as sla
+
+    rng = np.random.default_rng(seed)
+    n, m = 12, 5
+    M = sp.random(n, n, density=0.3, random_state=rng).toarray()
+    Pd = M + M.T + np.diag(rng.normal(2.0, 1.0, size=n))  # symmetric, indefinite for some seeds
+    Ag = sp.random(m, n, density=0.5, random_state=rng).toarray() + np.eye(m, n)
+    kkt = FaceKKT(sp.csc_matrix(Pd != 0) + sp.identity(n), sp.csc_matrix(Ag != 0))
+    assert kkt.load(sp.csc_matrix(Pd), sp.csc_matrix(Ag))
+    fixed = rng.random(n) < 0.25
+    active = rng.random(m) < 0.7
+    xF = rng.normal(size=n) * fixed
+    q, b = rng.normal(size=n), rng.normal(size=m)
+    fact = kkt.factor(fixed, active)
+    assert fact is not None
+    U0, inertia_ok = fact
+    rhs = np.concatenate([np.where(fixed, xF, -q - Pd @ xF), np.where(active, b - Ag @ xF, 0.0)])
+    sol, res = kkt.solve(U0, rhs)
+    f, W = ~fixed, active
+    Pff, AWf = Pd[np.ix_(f, f)], Ag[np.ix_(W, f)]
+    K = np.block([[Pff, AWf.T], [AWf, np.zeros((W.sum(), W.sum()))]])
+    dense = np.linalg.solve(K, np.concatenate([-q[f] - (Pd @ xF)[f], b[W] - Ag[W] @ xF]))
+    np.testing.assert_allclose(sol[:n][f], dense[:f.sum()], rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(sol[:n][fixed], xF[fixed], atol=1e-14)
+    np.testing.assert_allclose(sol[n:][W], dense[f.sum():], rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(sol[n:][~W], 0.0, atol=1e-14)
+    Z = sla.null_space(AWf)
+    assert inertia_ok == bool(np.linalg.eigvalsh(Z.T @ Pff @ Z).min() > 0)
+    assert inertia_ok == (seed not in (1, 5))  # both outcomes are exercised
 
 
 def test_elastic_qp_on_inconsistent_linearisation():
@@ -211,24 +253,32 @@ def test_barrier_derivatives_match_finite_differences():
 
 def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     """H indefinite in R^3 but positive definite on the face {d1 + d2 + d3 = 1, d3 = 0 (bound)}:
-    the face step is the equality-constrained minimiser (worked out by hand); a step with
-    negative curvature along it is refused.  (The test is on the step, as in Chiang & Zavala's
-    inertia-free method, not an inertia check of the whole face.)"""
+    the face step is the equality-constrained minimiser (worked out by hand).  With d3 free the
+    reduced Hessian on {d1 + d2 + d3 = 0} is still positive definite: the step is the face's
+    minimiser although d'Hd < 0 (the inertia test accepts what the curvature test of the
+    inertia-free method would refuse); with H33 = -3 the reduced Hessian is indefinite: refused."""
     run = _run(hs071(), face_step=True)
     run.n, run.m = 3, 1  # one general row, then the bound rows (the identity)
     H = sp.csc_matrix(np.diag([2.0, 1.0, -0.5]))
+    run.face_kkt = FaceKKT(H, sp.csc_matrix(np.ones((1, 3))))
     q = np.array([1.0, -1.0, -3.0])
     A = sp.csc_matrix(np.vstack([np.ones((1, 3)), np.eye(3)]))
     l = np.array([1.0, -10.0, -10.0, 0.0])
     u = np.array([1.0, 10.0, 10.0, 0.0])
     res = run.face_step(H, q, A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
-    assert res is not None
+    assert res is not None and res.info["inertia_ok"]
     # on the face d3 = 0, d2 = 1 - d1: minimise d1^2 + (1-d1)^2/2 + d1 - (1-d1)  ->  d1 = -1/3
     np.testing.assert_allclose(res.x, [-1.0 / 3.0, 4.0 / 3.0, 0.0], atol=1e-10)
     assert qp_residual(H, q, A, l, u, res.x, res.y) < 1e-10
-    # d3 free and q = 0: the stationary point is d = (-1, -2, 4) with d'Hd = -2 < 0 -> refused
+    # d3 free and q = 0: H d = lambda (1,1,1) on the plane -> d = (-1, -2, 4), d'Hd = -2 < 0, but
+    # Z'HZ = [[1.5, -0.5], [-0.5, 0.5]] (Z = [[1, 0], [0, 1], [-1, -1]]) is positive definite
     l[3], u[3] = -10.0, 10.0
-    assert run.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
+    res = run.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [-1.0, -2.0, 4.0], atol=1e-10)
+    # H33 = -3: Z'HZ = [[-1, -3], [-3, -2]] is indefinite -> no face step
+    H3 = sp.csc_matrix(np.diag([2.0, 1.0, -3.0]))
+    assert run.face_step(H3, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
 
 
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])

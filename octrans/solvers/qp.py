@@ -6,7 +6,9 @@
 - :func:`active_set_polish`: our own polish — identify the active set from the multipliers
   and constraint values, solve the equality-constrained KKT system with a sparse direct
   factorisation and iterative refinement, then correct the working set by primal-dual
-  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold.
+  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold;
+- :class:`FaceKKT`: the polish's KKT systems on one fixed pattern, factorised by QDLDL (one
+  symbolic analysis per SQP solve, the inertia from ``D``), SuperLU where that is unstable.
 
 Multipliers follow OSQP's (and CasADi's) sign: ``y < 0`` at an active lower bound,
 ``y > 0`` at an active upper bound, stationarity ``P x + q + A' y = 0``.
@@ -51,13 +53,114 @@ def qp_residual(P, q, A, l, u, x, y) -> float:
     return float(max(prim, dual, comp))
 
 
+class FaceKKT:
+    """KKT systems of the QPs ``l <= [A_g; I] x <= u`` on one fixed pattern, factorised by QDLDL.
+
+    On a working set (active general rows ``W``, variables ``F`` fixed at a bound) the system
+
+        [P_ff + reg I   A_Wf' ] [x_f]   [-q_f - P_fF x_F]
+        [A_Wf          -reg I ] [y_W] = [ b_W - A_WF x_F]
+
+    is embedded in the full ``(n + m)`` pattern of ``[[P, A_g'], [A_g, 0]]``: a fixed variable's
+    row and column become a unit diagonal (``x_j`` = its bound), an inactive row's a ``-1``
+    diagonal (``y_r = 0``).  The pattern never changes, so QDLDL's ordering and symbolic analysis
+    (Stellato et al. 2020, Sec. 5) are done once per SQP solve and each working set costs one
+    numerical LDL' factorisation.  The signs of ``D`` give the inertia (Sylvester's law): the
+    reduced Hessian ``Z'PZ`` on the face is positive definite iff ``D`` has ``n`` positive and
+    ``m`` negative entries (Nocedal & Wright 2006, Thm 16.3) — the test IPOPT makes.
+    """
+
+    def __init__(self, P_pattern: sp.spmatrix, Ag_pattern: sp.spmatrix, reg: float = 1e-11):
+        import qdldl  # noqa: F401  (OSQP's own LDL' package; fail here, not mid-solve)
+
+        n, m = P_pattern.shape[0], Ag_pattern.shape[0]
+        self.n, self.m, self.reg = n, m, reg
+        self.P_fixed = FixedPattern(sp.triu(abs(sp.csc_matrix(P_pattern)) + sp.identity(n)))
+        self.A_fixed = FixedPattern(abs(sp.csc_matrix(Ag_pattern)))
+        N = n + m
+        # the upper triangle of the KKT pattern, and where each source entry lands in its data
+        pr, pc = self.P_fixed.indices, np.repeat(np.arange(n), np.diff(self.P_fixed.indptr))
+        ar, ac = self.A_fixed.indices, np.repeat(np.arange(n), np.diff(self.A_fixed.indptr))  # A_g[ar, ac]
+        rows = np.concatenate([pr, ac, n + np.arange(m)])
+        cols = np.concatenate([pc, n + ar, n + np.arange(m)])
+        U = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(N, N))
+        U.sort_indices()
+        self.indices, self.indptr = U.indices.copy(), U.indptr.copy()
+        keys = np.repeat(np.arange(N), np.diff(U.indptr)).astype(np.int64) * N + U.indices
+        self.pos_P = np.searchsorted(keys, pc.astype(np.int64) * N + pr)
+        self.pos_A = np.searchsorted(keys, (n + ar).astype(np.int64) * N + ac)
+        self.pos_D = np.searchsorted(keys, (n + np.arange(m)).astype(np.int64) * (N + 1))
+        self.P_row, self.P_col, self.A_row, self.A_col = pr, pc, ar, ac
+        self.P_diag = pr == pc
+        self.pos_Pdiag = np.empty(n, dtype=np.int64)
+        self.pos_Pdiag[pr[self.P_diag]] = self.pos_P[self.P_diag]
+        self.solver = None
+        self.factorisations = 0
+
+    def load(self, P, A_g) -> bool:
+        """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
+        try:
+            self.Pv = self.P_fixed.values(sp.triu(P))
+            self.Av = self.A_fixed.values(A_g)
+        except ValueError:
+            return False
+        return True
+
+    def factor(self, fixed: np.ndarray, active: np.ndarray):
+        """Factorise the system of the working set; returns ``(U0, inertia ok)`` or None."""
+        import qdldl
+
+        keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
+        data = np.zeros(self.indices.size)
+        data[self.pos_P] = np.where(keepP, self.Pv, 0.0)
+        data[self.pos_A] = np.where(active[self.A_row] & ~fixed[self.A_col], self.Av, 0.0)
+        data[self.pos_Pdiag[fixed]] = 1.0
+        data[self.pos_D] = np.where(active, 0.0, -1.0)
+        U0 = sp.csc_matrix((data.copy(), self.indices, self.indptr), shape=(self.n + self.m,) * 2)
+        free = np.flatnonzero(~fixed)
+        data[self.pos_Pdiag[free]] += self.reg
+        data[self.pos_D[active]] = -self.reg
+        U = sp.csc_matrix((data, self.indices, self.indptr), shape=U0.shape)
+        try:
+            if self.solver is None:
+                self.solver = qdldl.Solver(U, upper=True)
+            else:
+                self.solver.update(U, upper=True)
+        except Exception:  # a zero pivot: no LDL' without pivoting on this working set
+            return None
+        self.factorisations += 1
+        D = self.solver.factors()[1]
+        return U0, bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+
+    def solve(self, U0, rhs):
+        """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``."""
+        d0 = U0.diagonal()
+        UT = U0.T.tocsr()
+
+        def K0(v):
+            return U0 @ v + UT @ v - d0 * v
+
+        sol = self.solver.solve(rhs)
+        tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+        r = rhs - K0(sol)
+        for _ in range(5):
+            if not np.all(np.isfinite(sol)) or np.max(np.abs(r), initial=0.0) < tol:
+                break
+            sol = sol + self.solver.solve(r)
+            r = rhs - K0(sol)
+        return sol, float(np.max(np.abs(r), initial=0.0))
+
+
 def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
-                      bound_rows: int | None = None) -> QPResult | None:
+                      bound_rows: int | None = None, kkt: FaceKKT | None = None) -> QPResult | None:
     """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc).
 
     ``bound_rows=r0`` says that rows ``r0 .. r0+n-1`` of ``A`` are the identity (the variable
     bounds, as in the SQP's QP): the variables at an active bound are then eliminated from the
     KKT system instead of adding a row each, and their multipliers recovered from stationarity.
+    With ``kkt`` (a :class:`FaceKKT` for ``A``'s first ``bound_rows`` rows, which must then be
+    all the general rows) the systems are factorised by QDLDL on its fixed pattern and the
+    result's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite.
     """
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
@@ -70,7 +173,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
     upper &= ~lower
     Pc = sp.csc_matrix(P)
+    if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, A[:bound_rows])):
+        kkt = None
     seen = set()
+    inertia_ok = None
     for it in range(max_iter):
         key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
         if key in seen:  # the active-set iteration cycles (nearly degenerate constraints): give up now
@@ -89,28 +195,41 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         xs = np.zeros(n)
         if fixed.any():
             xs[fixed] = bvals[bound_rows:bound_rows + n][fixed]
-        Aw = A[idx]
-        Pf = Pc[free][:, free] if fixed.any() else Pc
-        Awf = Aw[:, free] if fixed.any() else Aw
-        nf = free.size
-        K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
-        K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
-        rhs = np.concatenate([-q[free] - (Pc @ xs)[free], bvals[idx] - Aw @ xs])
-        try:
-            lu = splu(K)
-        except RuntimeError:
-            return None
-        sol = lu.solve(rhs)
-        for _ in range(3):  # iterative refinement against the unregularised system
-            r = rhs - K0 @ sol
-            if np.max(np.abs(r), initial=0.0) < 1e-14 * max(1.0, np.max(np.abs(rhs), initial=0.0)):
-                break
-            sol = sol + lu.solve(r)
-        if not np.all(np.isfinite(sol)):
-            return None
-        xs[free] = sol[:nf]
         ys = np.zeros(m)
-        ys[idx] = sol[nf:]
+        Pxs = Pc @ xs
+        fact = kkt.factor(fixed, general[:bound_rows]) if kkt is not None else None
+        if fact is not None:
+            U0, inertia_ok = fact
+            rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
+                                  np.where(general[:bound_rows], bvals[:bound_rows] - A[:bound_rows] @ xs, 0.0)])
+            sol, res = kkt.solve(U0, rhs)
+            if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
+                xs[free] = sol[:n][free]
+                ys[:bound_rows] = sol[n:]
+            else:  # LDL' without pivoting was unstable here: the pivoting LU below instead
+                fact = inertia_ok = None
+        if fact is None:
+            Aw = A[idx]
+            Pf = Pc[free][:, free] if fixed.any() else Pc
+            Awf = Aw[:, free] if fixed.any() else Aw
+            nf = free.size
+            K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
+            K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
+            rhs = np.concatenate([-q[free] - Pxs[free], bvals[idx] - Aw @ xs])
+            try:
+                lu = splu(K)
+            except RuntimeError:
+                return None
+            sol = lu.solve(rhs)
+            for _ in range(3):  # iterative refinement against the unregularised system
+                r = rhs - K0 @ sol
+                if np.max(np.abs(r), initial=0.0) < 1e-14 * max(1.0, np.max(np.abs(rhs), initial=0.0)):
+                    break
+                sol = sol + lu.solve(r)
+            if not np.all(np.isfinite(sol)):
+                return None
+            xs[free] = sol[:nf]
+            ys[idx] = sol[nf:]
         if fixed.any():  # the eliminated bounds' multipliers from stationarity P x + q + A'y = 0
             ys[bound_rows + np.flatnonzero(fixed)] = -(Pc @ xs + q + A.T @ ys)[fixed]
         Ax = A @ xs
@@ -120,8 +239,11 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         wrong_lo = lower & (ys > tol_y)
         wrong_hi = upper & (ys < -tol_y)
         if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
-            return QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
-                            residual=qp_residual(P, q, A, l, u, xs, ys))
+            res = QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
+                           residual=qp_residual(P, q, A, l, u, xs, ys))
+            if inertia_ok is not None:
+                res.info["inertia_ok"] = inertia_ok
+            return res
         lower = (lower & ~wrong_lo) | viol_lo
         upper = (upper & ~wrong_hi) | viol_hi
     return None

@@ -52,7 +52,7 @@ from ..sparse import casadi_to_scipy, pattern_of
 from ..status import ADVICE, Status
 from .base import NLPResult, NLPSolver
 from .convexify import Convexifier, Modification, symmetric_from_upper
-from .qp import INF, CvxpyBackend, OSQPBackend, QPResult, active_set_polish, qp_residual
+from .qp import INF, CvxpyBackend, FaceKKT, OSQPBackend, QPResult, active_set_polish, qp_residual
 
 STATUS_MAP = {
     "converged": Status.OPTIMAL,
@@ -163,6 +163,8 @@ class _Run:
         self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
                         if settings["qp_solver"] == "osqp" else CvxpyBackend(settings["cvxpy_solver"]))
         self.elastic_backend = None
+        # every polish of an SQP QP factorises a KKT matrix on this one pattern (QDLDL, inertia)
+        self.face_kkt = FaceKKT(self.P_pattern, self.J_pattern)
         self.face_delta = 0.0
         self.skip_direct = False
         self.barrier_dropped_at = -2
@@ -315,7 +317,8 @@ class _Run:
             if not (polish and finite and res.status in ("solved", "solved_inaccurate", "max_iterations")):
                 break
             self.stats["polish_attempts"] += 1
-            pol = active_set_polish(P, q, A, l, u, res.x, res.y, max_iter=15, bound_rows=bound_rows)
+            pol = active_set_polish(P, q, A, l, u, res.x, res.y, max_iter=15, bound_rows=bound_rows,
+                                    kkt=self.face_kkt if bound_rows == self.m else None)
             if pol is not None and pol.residual <= max(res.residual, 1e-9 * (1 + float(np.max(np.abs(q))))):
                 self.stats["polish_successes"] += 1
                 res = pol
@@ -361,9 +364,12 @@ class _Run:
 
         The convexified ``P`` that OSQP needs damps the step on the QP's face; once OSQP (with
         ``P``) has found the active set, the equality-constrained QP on that face is solved again
-        with ``H + delta I`` by the active-set polish and kept if the step passes the curvature
-        test ``d'(H + delta I)d >= kappa |d|^2`` of the inertia-free method of Chiang & Zavala
-        (Comput. Optim. Appl. 64, 2016), ``delta`` raised by factors of 100 otherwise.
+        with ``H + delta I`` by the active-set polish and kept if the KKT matrix of the face has
+        the inertia ``(n, m, 0)`` (reduced Hessian positive definite; read off QDLDL's ``D``,
+        see :class:`.qp.FaceKKT`), ``delta`` raised by factors of 100 otherwise.  Where QDLDL's
+        unpivoted factorisation was unstable and the pivoting LU solved the face instead, the
+        step-only curvature test ``d'(H + delta I)d >= kappa |d|^2`` of the inertia-free method
+        of Chiang & Zavala (Comput. Optim. Appl. 64, 2016) stands in for the inertia.
         """
         t = time.perf_counter()
         kappa = 1e-10 * scale
@@ -375,12 +381,13 @@ class _Run:
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye
-                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m)
+                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m, kkt=self.face_kkt)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
                     self.stats["face_step_failures"] += 1
                     return None
                 d = pol.x
-                if float(d @ (Pp @ d)) >= kappa * float(d @ d):
+                inertia_ok = pol.info.get("inertia_ok")  # from QDLDL's factors, when they were used
+                if inertia_ok if inertia_ok is not None else float(d @ (Pp @ d)) >= kappa * float(d @ d):
                     self.face_delta = delta
                     self.stats["face_steps"] += 1
                     pol.info["face_delta"] = delta
@@ -891,7 +898,7 @@ class _Run:
         l = np.concatenate([self.lbg - g_trial + Jd, self.lbz - z])
         u = np.concatenate([self.ubg - g_trial + Jd, self.ubz - z])
         if self.soc_exact:  # P is the exact Hessian on the face: not for OSQP
-            res = active_set_polish(P, grad, A, l, u, d, y, max_iter=10, bound_rows=self.m)
+            res = active_set_polish(P, grad, A, l, u, d, y, max_iter=10, bound_rows=self.m, kkt=self.face_kkt)
             return res.x if res is not None else None
         res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9, bound_rows=self.m)
         return res.x if res.ok and np.all(np.isfinite(res.x)) else None
