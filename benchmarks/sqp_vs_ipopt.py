@@ -6,8 +6,10 @@ and the KKT residual of :mod:`octrans.kkt` (the same function for both solvers).
 """
 import octrans as oc
 
-BANG_BANG = {"interior_start": True, "face_step": True, "trust_radius": 0.5}
-TETHER_SOLVERS = [("ipopt", "ipopt", {}), ("sqp", "sqp", {"max_iter": 400}), ("sqp-bangbang", "sqp", BANG_BANG)]
+from octrans.solvers.sqp import SQP
+
+# our SQP as it comes, and its plain active-set SQP alone (no interior start, no face steps)
+TETHER_SOLVERS = [("ipopt", "ipopt", {}), ("sqp", "sqp", {}), ("sqp-plain", "sqp", {**SQP.PLAIN, "max_iter": 400})]
 
 
 def line(sol, ref: float) -> str:

@@ -7,6 +7,7 @@ iterations and KKT residuals.
 import pytest
 
 import octrans as oc
+from octrans.solvers.sqp import SQP
 
 SCHEMES = {
     "trapezoidal": {"nodes": 100},
@@ -34,11 +35,11 @@ def test_textbook(benchmark, case, scheme, solver):
 
 
 TETHER = [("boost", False), ("boost", True), ("deboost", False), ("deboost", True)]
-# our SQP as it comes, and with the options for bang-bang problems (docs/solvers.md)
+# our SQP as it comes, and its plain active-set SQP alone (docs/solvers.md)
 TETHER_SOLVERS = {
     "ipopt": ("ipopt", {}),
-    "sqp": ("sqp", {"max_iter": 400}),
-    "sqp-bangbang": ("sqp", {"interior_start": True, "face_step": True, "trust_radius": 0.5}),
+    "sqp": ("sqp", {}),
+    "sqp-plain": ("sqp", {**SQP.PLAIN, "max_iter": 400}),
 }
 
 

@@ -20,20 +20,26 @@ safeguards of Secs. 15.4-15.6 and 18.3-18.5; Gill, Murray & Saunders 2005 for el
 5. Termination on the scaled KKT residuals of :mod:`octrans.kkt` (the same function is
    applied to IPOPT's results).
 
-Two options for bang-bang (LP-like) problems, off by default:
+Three parts that make it follow IPOPT's path on bang-bang (LP-like) problems, on by default:
 
 6. ``face_step``: once OSQP (with the convexified ``P``) has proposed the active set, the QP on
-   that face is re-solved with the exact Hessian by the active-set polish and kept if it passes
-   the inertia-free curvature test of Chiang & Zavala (Comput. Optim. Appl. 64, 2016); the next
-   iteration first tries the face step on the previous active set without OSQP.  On the tether
-   the shift that OSQP's ``P`` needs would otherwise make the iteration crawl.  Cold starts only:
-   from a warm start's active set the polish keeps failing on the bounds that must move.
+   that face is re-solved with the exact Hessian by the active-set polish and kept if the face's
+   KKT matrix has the right inertia (reduced Hessian positive definite, read off QDLDL's ``D``:
+   :class:`.qp.FaceKKT`); the next iteration first tries the face step on the previous active set
+   without OSQP.  On the tether the shift that OSQP's ``P`` needs would otherwise make the
+   iteration crawl.  Cold starts only: from a warm start's active set the polish keeps failing
+   on the bounds that must move.
 7. ``interior_start``: the first iterations minimise the log-barrier problem of the variable
    bounds, with the primal-dual barrier Hessian, bound multipliers and fraction-to-boundary rule
    of Wächter & Biegler (Math. Program. 106, 2006, Eqs. 7, 12-16) and the barrier parameter
    driven to zero superlinearly, so the iterates follow an approximate central path until the
    active set settles — the path IPOPT takes, which on bang-bang problems with many local optima
    tends to the same optimum as IPOPT.  Off for warm starts (they begin on the previous active set).
+   The box trust region starts at ``trust_radius = 0.5`` (scaled units) so that the first
+   bang-bang steps do not overshoot.
+8. ``fallback``: when the interior start fails or needs a feasibility restoration (a degenerate
+   guess such as the brachistochrone's ``v = 0``), the problem is solved again from the guess by
+   the plain active-set SQP (items 1-5, trust radius 1e3); ``stats["fallback"]`` says so.
 """
 from __future__ import annotations
 
@@ -64,6 +70,7 @@ STATUS_MAP = {
     "nan_at_guess": Status.NUMERICAL_ERROR,
     "qp_failed": Status.NUMERICAL_ERROR,
     "hessian_failed": Status.NUMERICAL_ERROR,
+    "barrier_restoration": Status.NUMERICAL_ERROR,
 }
 
 MESSAGES = {
@@ -77,6 +84,7 @@ MESSAGES = {
     "nan_at_guess": "NaN or inf in the objective or constraints at the initial guess",
     "qp_failed": "the QP subproblem could not be solved",
     "hessian_failed": "NaN or inf in the Lagrangian Hessian",
+    "barrier_restoration": "the interior start needed a feasibility restoration (fallback=False)",
 }
 
 
@@ -93,11 +101,13 @@ class SQP(NLPSolver):
     qp_max_iter : OSQP iterations per QP (20000).  polish : our active-set polish (True).
     second_order_correction : (True).  elastic : elastic mode (True).
     line_search : ``"filter"`` (default) or ``"l1"`` (merit function).
-    face_step : exact-Hessian QP steps on the active set OSQP identified (False; item 6 above).
-    interior_start : a vanishing log-barrier phase first (False; item 7); ``barrier_init`` its
+    face_step : exact-Hessian QP steps on the active set OSQP identified (True; item 6 above).
+    interior_start : a vanishing log-barrier phase first (True; item 7); ``barrier_init`` its
     first barrier parameter (0.1).
-    trust_radius : initial half-width of the box trust region on the scaled step (1e3; 0.5 with
-    ``interior_start`` on the tether keeps the first bang-bang steps from overshooting).
+    trust_radius : initial half-width of the box trust region on the scaled step (0.5: the first
+    bang-bang steps of the tether do not overshoot; the plain SQP of item 8 uses 1e3).
+    fallback : when the interior start fails or needs a feasibility restoration, solve again
+    from the guess by plain SQP (interior start and face steps off, trust radius 1e3) (True).
     verbose : a line per iteration (False).
     """
 
@@ -107,8 +117,8 @@ class SQP(NLPSolver):
         "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
         "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
         "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,
-        "line_search": "filter", "interior_start": False, "barrier_init": 0.1,
-        "face_step": False, "trust_radius": 1e3,
+        "line_search": "filter", "interior_start": True, "barrier_init": 0.1,
+        "face_step": True, "trust_radius": 0.5, "fallback": True,
     }
     STATUS_MAP = STATUS_MAP
 
@@ -124,8 +134,24 @@ class SQP(NLPSolver):
             if not (isinstance(self.settings[key], (int, float)) and self.settings[key] > 0):
                 raise DefinitionError(f"sqp option {key} must be a positive number, got {self.settings[key]!r}")
 
+    PLAIN = {"interior_start": False, "face_step": False, "trust_radius": 1e3}
+
     def solve(self, nlp: NLP) -> NLPResult:
-        return _Run(nlp, self.settings).run()
+        run = _Run(nlp, self.settings)
+        res = run.run()
+        if not (run.interior and self.settings["fallback"]) or res.native_status in ("converged", "acceptable"):
+            return res
+        # the barrier path failed (a degenerate guess such as v = 0 that needs a restoration):
+        # the plain active-set SQP from the guess, with the first attempt's cost in the stats
+        plain = _Run(nlp, {**self.settings, **self.PLAIN}).run()
+        plain.iterations += res.iterations
+        plain.stats["fallback"] = (f"interior start ended '{res.native_status}' after {res.iterations} "
+                                   "iterations; solved again from the guess by plain SQP")
+        for key in ("solve_time", "function_evaluation_time", "qp_time", "hessian_modification_time",
+                    "solver_internal_time", "qp_iterations", "evaluations"):
+            plain.stats[key] += res.stats[key]
+        plain.message += f" (after a fallback: {plain.stats['fallback']})"
+        return plain
 
 
 class _Run:
@@ -182,6 +208,7 @@ class _Run:
         interior = settings["interior_start"] and settings["line_search"] == "filter" \
             and settings["hessian"] == "exact" and nlp.lam_g0 is None
         self.barrier = float(settings["barrier_init"]) if interior else 0.0
+        self.interior = interior
         # face steps are for cold starts too: from a warm start's active set the polish keeps
         # failing on the bounds that must move (tether 4.0 -> 3.9 A: 11 s with, 4 s without)
         self.face_steps = bool(settings["face_step"]) and nlp.lam_g0 is None
@@ -597,6 +624,9 @@ class _Run:
                         and restorations < 3 and self.radius >= min(1.0, s["trust_radius"]):
                     if s["verbose"]:
                         print(f"       restoration phase: QP {qp.status}, |y| = {ymax:.1e}", file=self.out)
+                    if self.barrier and s["fallback"]:  # plain SQP from the guess does better (SQP.solve)
+                        status = "barrier_restoration"
+                        break
                     restorations += 1
                     z_r, g_r, rstat = self.restoration(z, g, t_start)
                     if rstat == "infeasible":
@@ -737,7 +767,10 @@ class _Run:
             ra = r[active]
             gradth = Jr.T @ ra
             if float(np.max(np.abs(gradth), initial=0.0)) <= 1e-10 * max(1.0, np.sqrt(2 * theta)):
-                return z, g, "infeasible"
+                # stationary: infeasible unless the violation left is a degenerate Jacobian's
+                # round-off (brachistochrone from v = 0: |r| 3e-8 with J_r'r = 1e-10)
+                small = float(np.max(np.abs(r), initial=0.0)) <= 1e-6
+                return z, g, "feasible" if small else "infeasible"
             JtJ = sp.csc_matrix(Jr.T @ Jr)
             scale = max(float(abs(JtJ).max()) if JtJ.nnz else 1.0, 1e-300)
             P = JtJ + mu * scale * sp.identity(self.n, format="csc")
