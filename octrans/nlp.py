@@ -147,3 +147,9 @@ class NLPFunctions:
             self.hess_lag = ca.Function("hess_lag", [z, lam_f, lam_g], [hess])
         self.jac_g_sparsity = self.jac_g.sparsity_out(1)
         self.hess_sparsity = self.hess_lag.sparsity_out(0)
+        self._z, self._f = z, f
+
+    @cached_property
+    def hess_f_sparsity(self) -> ca.Sparsity:
+        """Sparsity of the objective's Hessian (the SQP's partitioned quasi-Newton needs it)."""
+        return ca.jacobian(ca.gradient(self._f, self._z), self._z).sparsity()

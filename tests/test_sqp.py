@@ -28,7 +28,8 @@ def hs071(**options):
 HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
 
 
-@pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"qp_solver": "cvxpy"},
+@pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"hessian": "partitioned-bfgs"},
+                                     {"qp_solver": "cvxpy"},
                                      {"face_step": True}, {"interior_start": True, "face_step": True}])
 def test_hs071(options):
     res = SQP(**options).solve(hs071())
@@ -314,3 +315,57 @@ def test_every_variable_at_a_bound(options):
     assert res.status == oc.Status.OPTIMAL, res.message
     np.testing.assert_allclose(res.z, [0.0, 0.0], atol=1e-8)
     np.testing.assert_allclose(res.lam_x, [-1.0, -1.0], atol=1e-7)  # the gradient at (0, 0), lower bounds
+
+
+def test_partitioned_bfgs_elements_satisfy_their_secant_conditions():
+    """Constraints g_r = 1/2 z_S' Q_r z_S on overlapping supports S (rows 0, 1 share one): after
+    one update every element matrix satisfies its own secant condition B_e s_e = y_e with
+    y_e = sum_r lam_r Q_r s_e, and the assembled matrix is the sum of the embedded elements."""
+    from octrans.solvers.quasi_newton import PartitionedBFGS
+
+    rng = np.random.default_rng(3)
+    n = 7
+    supports = [[0, 1, 2], [0, 1, 2], [2, 3, 4], [4, 5, 6]]
+    Q = []
+    for S in supports:
+        M = rng.normal(size=(3, 3))
+        Q.append(np.eye(3) + 0.1 * (M + M.T))
+    lam = np.array([1.0, 0.5, 2.0, 1.5])
+
+    def jac(z):
+        J = np.zeros((4, n))
+        for r, S in enumerate(supports):
+            J[r, S] = Q[r] @ z[S]
+        return sp.csc_matrix(J)
+
+    pattern = sp.csc_matrix(np.array([[1.0 if c in S else 0.0 for c in range(n)] for S in supports]))
+    qn = PartitionedBFGS(pattern, sp.csc_matrix((n, n)), n)
+    assert qn.elements == 3  # rows 0 and 1 have the same support: one element
+    z0, s = rng.normal(size=n), 0.1 * rng.normal(size=n)
+    qn.update(s, np.zeros(n), np.zeros(n), jac(z0 + s), jac(z0), lam)
+    dense = np.zeros((n, n))
+    for S, rows in (([0, 1, 2], [0, 1]), ([2, 3, 4], [2]), ([4, 5, 6], [3])):
+        y = sum(lam[r] * Q[r] @ s[S] for r in rows)
+        blocks = [c for c in qn.classes if c["k"] == 3][0]
+        e = [i for i, v in enumerate(blocks["var"]) if list(v) == S][0]
+        B = blocks["B"][e]
+        np.testing.assert_allclose(B @ s[S], y, rtol=1e-12)
+        assert np.linalg.eigvalsh(B).min() > 0
+        dense[np.ix_(S, S)] += B
+    np.testing.assert_allclose(qn.matrix().toarray(), dense + qn.floor * np.eye(n), atol=1e-14)
+
+
+def test_partitioned_bfgs_on_the_brachistochrone():
+    """The sparse quasi-Newton Hessian reaches IPOPT's optimum (Hermite-Simpson, 40 nodes)."""
+    p = oc.problem("brachistochrone")
+    ref = oc.solve(p, "hermite-simpson", nodes=40)
+    sol = oc.solve(p, "hermite-simpson", nodes=40, solver="sqp", solver_options={"hessian": "partitioned-bfgs"})
+    assert sol.success
+    assert sol.objective == pytest.approx(ref.objective, rel=1e-6)
+    assert sol.kkt_residuals().max < 1e-8
+
+
+def test_dense_bfgs_refuses_large_nlps_and_names_the_sparse_one():
+    p = oc.problem("brachistochrone")
+    with pytest.raises(oc.DefinitionError, match="partitioned-bfgs"):
+        oc.solve(p, "hermite-simpson", nodes=1200, solver="sqp", solver_options={"hessian": "bfgs"})

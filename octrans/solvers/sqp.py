@@ -59,6 +59,7 @@ from ..status import ADVICE, Status
 from .base import NLPResult, NLPSolver
 from .convexify import Convexifier, Modification, symmetric_from_upper
 from .qp import INF, CvxpyBackend, FaceKKT, OSQPBackend, QPResult, active_set_polish, qp_residual
+from .quasi_newton import DenseBFGS, PartitionedBFGS
 
 STATUS_MAP = {
     "converged": Status.OPTIMAL,
@@ -96,7 +97,8 @@ class SQP(NLPSolver):
     tol : KKT tolerance (primal, scaled stationarity and complementarity), default 1e-8.
     acceptable_tol : tolerance for ``optimal_inaccurate`` when the iteration stalls (1e-5).
     max_iter : SQP iterations (300).  time_limit : seconds (inf).
-    hessian : ``"exact"`` (default) or ``"bfgs"`` (dense damped BFGS, small problems).
+    hessian : ``"exact"`` (default), ``"bfgs"`` (dense damped BFGS, small problems) or
+    ``"partitioned-bfgs"`` (sparse: damped BFGS per element function, :mod:`.quasi_newton`).
     qp_solver : ``"osqp"`` (default) or ``"cvxpy"``; ``cvxpy_solver``: the solver cvxpy uses.
     qp_max_iter : OSQP iterations per QP (20000).  polish : our active-set polish (True).
     second_order_correction : (True).  elastic : elastic mode (True).
@@ -124,8 +126,9 @@ class SQP(NLPSolver):
 
     def __init__(self, **options: Any):
         super().__init__(**options)
-        if self.settings["hessian"] not in ("exact", "bfgs"):
-            raise DefinitionError(f"sqp option hessian must be 'exact' or 'bfgs', got {self.settings['hessian']!r}")
+        if self.settings["hessian"] not in ("exact", "bfgs", "partitioned-bfgs"):
+            raise DefinitionError("sqp option hessian must be 'exact', 'bfgs' or 'partitioned-bfgs', "
+                                  f"got {self.settings['hessian']!r}")
         if self.settings["line_search"] not in ("filter", "l1"):
             raise DefinitionError(f"sqp option line_search must be 'filter' or 'l1', got {self.settings['line_search']!r}")
         if self.settings["qp_solver"] not in ("osqp", "cvxpy"):
@@ -186,6 +189,15 @@ class _Run:
         self.convexify = Convexifier(self.H_pattern)
         self.P_pattern = sp.triu(abs(Hs) + abs(J_E.T @ J_E) + sp.identity(self.n) + self.convexify.block_pattern(),
                                  format="csc")
+        self.bfgs = None  # a quasi-Newton Hessian (hessian='bfgs' or 'partitioned-bfgs')
+        if settings["hessian"] == "bfgs":
+            self.bfgs = DenseBFGS(self.n)
+        elif settings["hessian"] == "partitioned-bfgs":
+            row, col, shape = pattern_of(self.fn.hess_f_sparsity)
+            self.bfgs = PartitionedBFGS(self.J_pattern, sp.csc_matrix((np.ones(row.size), row, col), shape=shape),
+                                        self.n)
+        if self.bfgs is not None:  # the QPs' P has the quasi-Newton matrix's pattern
+            self.P_pattern = sp.triu(self.P_pattern + sp.triu(self.bfgs.pattern()), format="csc")
         self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
                         if settings["qp_solver"] == "osqp" else CvxpyBackend(settings["cvxpy_solver"]))
         self.elastic_backend = None
@@ -212,14 +224,6 @@ class _Run:
         # face steps are for cold starts too: from a warm start's active set the polish keeps
         # failing on the bounds that must move (tether 4.0 -> 3.9 A: 11 s with, 4 s without)
         self.face_steps = bool(settings["face_step"]) and nlp.lam_g0 is None
-        self.bfgs = None
-        if settings["hessian"] == "bfgs":
-            if self.n > 3000:
-                raise DefinitionError(
-                    f"sqp option hessian='bfgs' keeps a dense {self.n}x{self.n} matrix; use hessian='exact' "
-                    "for NLPs with more than 3000 variables")
-            self.bfgs = np.eye(self.n)
-
     # -- evaluations --------------------------------------------------------------
     def evaluate(self, z):
         t = time.perf_counter()
@@ -561,7 +565,7 @@ class _Run:
             y0 = np.concatenate([lam_g, lam_x])
             direct = None
             if self.bfgs is not None:
-                P, hmod = sp.csc_matrix(self.bfgs), Modification("none")
+                P, hmod = self.bfgs.matrix(), Modification("none")
             else:
                 H = self.hessian(z, lam_g)
                 if not np.all(np.isfinite(H.data)):
@@ -718,7 +722,7 @@ class _Run:
                 self.update_bound_duals(z_old, z)
                 lam_x = lam_x + self.bound_multipliers()
             if self.bfgs is not None:
-                self.bfgs_update(z - z_old, grad + J.T @ lam_g - (grad_old + J_old.T @ lam_g))
+                self.bfgs.update(z - z_old, grad, grad_old, J, J_old, lam_g)
             d_prev = d
             kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
             self.log(k, f, kkt, dnorm, alpha, f + nu * self.violation(g), qp, hmod, elastic)
@@ -935,18 +939,6 @@ class _Run:
             return res.x if res is not None else None
         res = self.solve_qp(P, grad, A, l, u, d, y, 1e-9, bound_rows=self.m)
         return res.x if res.ok and np.all(np.isfinite(res.x)) else None
-
-    def bfgs_update(self, s_vec, y_vec):
-        """Powell-damped BFGS update (N&W Procedure 18.2)."""
-        B = self.bfgs
-        Bs = B @ s_vec
-        sBs = float(s_vec @ Bs)
-        sy = float(s_vec @ y_vec)
-        if sBs <= 1e-14:
-            return
-        theta = 1.0 if sy >= 0.2 * sBs else 0.8 * sBs / (sBs - sy)
-        r = theta * y_vec + (1 - theta) * Bs
-        self.bfgs = B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / float(s_vec @ r)
 
     def result(self, z, f, g, lam_g, lam_x, code, iterations, t_start, kkt=None, extra="") -> NLPResult:
         status = STATUS_MAP[code]
