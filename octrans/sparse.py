@@ -33,15 +33,26 @@ class FixedPattern:
         cols = np.repeat(np.arange(p.shape[1]), np.diff(p.indptr))
         self.keys = cols.astype(np.int64) * p.shape[0] + p.indices
         self.nnz = self.keys.size
+        self._last = None  # (format, indptr, indices, positions) of the last CSC/CSR structure
 
     def values(self, M: sp.spmatrix) -> np.ndarray:
-        """Values of ``M`` in the pattern's order (entries outside the pattern are an error)."""
+        """Values of ``M`` in the pattern's order (entries outside the pattern are an error).
+
+        The positions are remembered for the last CSC or CSR structure seen: an SQP passes matrices of
+        one structure every iteration, and then this is one scatter."""
+        compressed = sp.issparse(M) and M.format in ("csc", "csr") and M.has_canonical_format
+        if compressed and self._last is not None:
+            fmt, indptr, indices, pos = self._last
+            if fmt == M.format and np.array_equal(indptr, M.indptr) and np.array_equal(indices, M.indices):
+                return np.bincount(pos, weights=M.data, minlength=self.nnz)
         coo = sp.coo_matrix(M)
         keys = coo.col.astype(np.int64) * self.shape[0] + coo.row
         pos = np.searchsorted(self.keys, keys)
         pos = np.minimum(pos, self.nnz - 1)
         if coo.nnz and not np.all(self.keys[pos] == keys):
             raise ValueError("matrix has entries outside the fixed sparsity pattern")
+        if compressed:  # coo_matrix of a canonical CSC/CSR keeps its storage order
+            self._last = (M.format, M.indptr.copy(), M.indices.copy(), pos)
         out = np.zeros(self.nnz)
         np.add.at(out, pos, coo.data)
         return out

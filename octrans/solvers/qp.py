@@ -100,7 +100,7 @@ class FaceKKT:
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
         try:
-            self.Pv = self.P_fixed.values(sp.triu(P))
+            self.Pv = self.P_fixed.values(sp.triu(P, format="csc"))
             self.Av = self.A_fixed.values(A_g)
         except ValueError:
             return False
@@ -266,7 +266,7 @@ class OSQPBackend:
     def solve(self, P, q, A, l, u, *, x0=None, y0=None, eps: float = 1e-6) -> QPResult:
         import osqp
 
-        Px = self.P_fixed.values(sp.triu(P))
+        Px = self.P_fixed.values(sp.triu(P, format="csc"))
         Ax = self.A_fixed.values(A)
         l, u = np.clip(l, -INF, INF), np.clip(u, -INF, INF)
         if self.solver is None:
