@@ -369,3 +369,23 @@ def test_dense_bfgs_refuses_large_nlps_and_names_the_sparse_one():
     p = oc.problem("brachistochrone")
     with pytest.raises(oc.DefinitionError, match="partitioned-bfgs"):
         oc.solve(p, "hermite-simpson", nodes=1200, solver="sqp", solver_options={"hessian": "bfgs"})
+
+
+def test_fixed_pattern_values_with_the_remembered_structure():
+    """Values of CSC and CSR matrices (subsets of the pattern, in turn, twice each: the second
+    call uses the remembered positions) == the scatter from COO; entries outside are an error."""
+    from octrans.sparse import FixedPattern
+
+    rng = np.random.default_rng(1)
+    P = sp.random(30, 20, density=0.3, random_state=rng, format="csc")
+    F = FixedPattern(P)
+    for fmt in ("csr", "csc", "csr", "csc"):
+        M = P.asformat(fmt).copy()
+        M.data = rng.normal(size=M.nnz)
+        ref = F.values(sp.coo_matrix(M))
+        np.testing.assert_array_equal(F.values(M), ref)
+        np.testing.assert_array_equal(F.values(M), ref)
+        np.testing.assert_allclose(F.matrix(ref).toarray(), M.toarray())
+    outside = sp.csc_matrix(np.ones((30, 20)))
+    with pytest.raises(ValueError, match="outside"):
+        F.values(outside)
