@@ -150,6 +150,13 @@ class NLPFunctions:
         self._z, self._f = z, f
 
     @cached_property
+    def jac_g_dependence(self) -> ca.Sparsity:
+        """Which variables each nonzero of the constraint Jacobian (CCS order) depends on: its
+        rows are the nonzeros, its columns the variables (zero rows: constant entries)."""
+        z = ca.MX.sym("z", self._z.shape[0])
+        return ca.jacobian_sparsity(self.jac_g(z)[1].nz[:], z)
+
+    @cached_property
     def hess_f_sparsity(self) -> ca.Sparsity:
         """Sparsity of the objective's Hessian (the SQP's partitioned quasi-Newton needs it)."""
         return ca.jacobian(ca.gradient(self._f, self._z), self._z).sparsity()

@@ -29,10 +29,14 @@ HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
 
 
 @pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"hessian": "partitioned-bfgs"},
-                                     {"qp_solver": "cvxpy"},
-                                     {"face_step": True}, {"interior_start": True, "face_step": True}])
+                                     {"qp_solver": "cvxpy"}, SQP.PLAIN, {"interior_start": False},
+                                     {"fallback": False}, {"face_step": False, "fallback": False}])
 def test_hs071(options):
+    """HS071 from its standard start: the defaults fall back to the plain SQP (the interior start
+    needs a restoration there); with fallback=False the interior start goes through it."""
     res = SQP(**options).solve(hs071())
+    if options.get("fallback") is False:
+        assert "fallback" not in res.stats and res.stats["restoration_phases"] >= 1
     assert res.status == oc.Status.OPTIMAL, res.message
     assert res.f == pytest.approx(17.0140173, rel=1e-7)
     np.testing.assert_allclose(res.z, HS071_X, rtol=1e-6)
@@ -284,13 +288,19 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
 
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
 def test_bang_bang_options_on_the_minimum_time_double_integrator(scheme):
-    """Bang-bang, t_f* = 2 (analytic): the interior start + face steps reach the same KKT point
-    as the plain SQP, within the discretisation error of 2, with residuals far below IPOPT's."""
+    """Bang-bang, t_f* = 2 (analytic): the interior start + face steps (made to go through their
+    restoration, fallback=False) reach the same KKT point as the plain SQP, within the
+    discretisation error of 2, with residuals far below IPOPT's; the defaults fall back to the
+    plain SQP here (the guess needs a restoration) and say so."""
     p = oc.problem("double-integrator")
-    plain = oc.solve(p, scheme, nodes=41, solver="sqp")
-    bang = oc.solve(p, scheme, nodes=41, solver="sqp",
-                    solver_options={"interior_start": True, "face_step": True, "trust_radius": 0.5})
+    plain = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options=SQP.PLAIN)
+    bang = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options={"fallback": False})
+    default = oc.solve(p, scheme, nodes=41, solver="sqp")
     ip = oc.solve(p, scheme, nodes=41, solver="ipopt")
+    assert "fallback" not in bang.stats and "fallback" not in plain.stats
+    assert "plain SQP" in default.stats["fallback"] and "fallback" in default.message
+    assert default.objective == pytest.approx(plain.objective, rel=1e-12)
+    assert len(default.stats["history"]["obj"]) == len(plain.stats["history"]["obj"])  # + none from attempt 1
     assert bang.success, bang.message
     assert bang.objective == pytest.approx(2.0, abs=2e-3)
     assert bang.objective == pytest.approx(plain.objective, rel=1e-10)
@@ -389,3 +399,23 @@ def test_fixed_pattern_values_with_the_remembered_structure():
     outside = sp.csc_matrix(np.ones((30, 20)))
     with pytest.raises(ValueError, match="outside"):
         F.values(outside)
+
+
+def test_partitioned_bfgs_without_constraints():
+    """An NLP with no constraints (m = 0): the only elements are the objective's Hessian blocks,
+    ``min (z0 - 1)^2 + (z1 + 2)^2 + z2`` on z2 >= 0, optimum (1, -2, 0)."""
+    z = ca.MX.sym("z", 3)
+    V, C = Layout(), Layout()
+    V.add("z", (3, 1))
+    nlp = NLP(z, (z[0] - 1) ** 2 + (z[1] + 2) ** 2 + z[2], ca.MX(0, 1), np.array([-10.0, -10.0, 0.0]),
+              np.full(3, 10.0), np.zeros(0), np.zeros(0), np.array([3.0, 3.0, 3.0]), V, C)
+    res = SQP(hessian="partitioned-bfgs").solve(nlp)
+    assert res.status == oc.Status.OPTIMAL, res.message
+    np.testing.assert_allclose(res.z, [1.0, -2.0, 0.0], atol=1e-7)
+
+
+def test_fallback_stays_within_max_iter():
+    """The fallback's plain SQP gets what is left of max_iter, not a fresh budget."""
+    res = SQP(max_iter=3).solve(hs071())
+    assert res.iterations <= 3
+    assert res.status in (oc.Status.MAX_ITERATIONS, oc.Status.OPTIMAL_INACCURATE)

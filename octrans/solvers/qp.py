@@ -126,10 +126,13 @@ class FaceKKT:
                 self.solver = qdldl.Solver(U, upper=True)
             else:
                 self.solver.update(U, upper=True)
-        except Exception:  # a zero pivot: no LDL' without pivoting on this working set
+        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: see D below)
+            self.solver = None
             return None
         self.factorisations += 1
         D = self.solver.factors()[1]
+        if not np.all(D != 0) or not np.all(np.isfinite(D)):  # a failed numerical factorisation
+            return None
         return U0, bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
 
     def solve(self, U0, rhs):
@@ -160,7 +163,8 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     KKT system instead of adding a row each, and their multipliers recovered from stationarity.
     With ``kkt`` (a :class:`FaceKKT` for ``A``'s first ``bound_rows`` rows, which must then be
     all the general rows) the systems are factorised by QDLDL on its fixed pattern and the
-    result's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite.
+    result's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite
+    (``reg`` is then the one of ``kkt``; this one applies to the SuperLU systems).
     """
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
@@ -197,6 +201,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             xs[fixed] = bvals[bound_rows:bound_rows + n][fixed]
         ys = np.zeros(m)
         Pxs = Pc @ xs
+        inertia_ok = None
         fact = kkt.factor(fixed, general[:bound_rows]) if kkt is not None else None
         if fact is not None:
             U0, inertia_ok = fact

@@ -6,12 +6,15 @@
   "Partitioned variable metric updates for large structured optimization problems", Numer.
   Math. 39): the Lagrangian ``f + sum_r lam_r g_r`` is a sum of *element functions* that each
   depend on a few variables — a group of constraint rows with the same Jacobian support (one
-  collocation interval's defects, for instance) and, when the objective's Hessian is block
-  diagonal, one element per block of ``f``.  Each element keeps a small dense damped-BFGS
-  matrix on its own variables, updated from its own gradient difference; their sum is
-  positive definite on the span of the elements and has the sparsity of the exact Hessian,
-  so OSQP takes it as it is (no convexification) and a transcription with thousands of nodes
-  costs a few small dense updates per node.
+  collocation interval's defects, for instance), restricted to the variables that enter it
+  nonlinearly (linear rows have none), and, when the objective's Hessian is block diagonal,
+  one element per block of ``f``.  Each element keeps a small dense damped-BFGS matrix on its
+  own variables, updated from its own gradient difference; their sum is positive definite on
+  the span of the elements, and its pattern — the union of the elements' dense blocks — is
+  about that of the exact Hessian as the transcriptions assemble it from dense per-interval
+  blocks (tether: 30 751 against 30 787 upper-triangle entries), so OSQP takes it as it is (no
+  convexification) and a transcription with thousands of nodes costs a few small dense updates
+  per node.
 
 Both take the step ``s`` and the gradients of ``f`` and Jacobians of ``g`` at the old and new
 point, with the new multipliers (N&W Eq. 18.13: ``y = grad L(z+, lam+) - grad L(z, lam+)``).
@@ -79,18 +82,35 @@ class PartitionedBFGS:
 
     MAX_ELEMENT = 400  # variables in one element (dense k x k); beyond it the structure is not there
 
-    def __init__(self, J_pattern: sp.spmatrix, Hf_pattern: sp.spmatrix, n: int):
+    def __init__(self, J_pattern: sp.spmatrix, Hf_pattern: sp.spmatrix, n: int,
+                 J_dependence: sp.spmatrix | None = None):
         self.n = n
-        J = sp.csr_matrix(J_pattern, dtype=float)
-        J.sort_indices()
-        # elements of the constraints: rows with identical column support
+        Jc = sp.csc_matrix(J_pattern, dtype=float)
+        Jc.sort_indices()
+        jr = Jc.indices
+        jc = np.repeat(np.arange(Jc.shape[1]), np.diff(Jc.indptr))
+        # each row's nonlinear variables: J[r, c] depends on z_d  =>  d2 g_r / dz_c dz_d != 0, so
+        # c and d; rows whose Jacobian is constant are linear and have no element.  Without
+        # J_dependence (rows: the Jacobian's nonzeros in CSC order; columns: what they depend
+        # on) every variable of a row's support counts.
+        if J_dependence is None:
+            pairs_r, pairs_c = jr, jc
+        else:
+            D = sp.csr_matrix(J_dependence)
+            nonconst = np.diff(D.indptr) > 0
+            pairs_r = np.concatenate([jr[nonconst], np.repeat(jr, np.diff(D.indptr))])
+            pairs_c = np.concatenate([jc[nonconst], D.indices])
+        N = sp.csr_matrix((np.ones(pairs_r.size), (pairs_r, pairs_c)), shape=Jc.shape)
+        N.sum_duplicates()
+        N.sort_indices()
+        # elements of the constraints: rows with identical nonlinear supports
         supports: dict[bytes, list[int]] = {}
-        for r in range(J.shape[0]):
-            cols = J.indices[J.indptr[r]:J.indptr[r + 1]]
+        for r in range(N.shape[0]):
+            cols = N.indices[N.indptr[r]:N.indptr[r + 1]]
             if cols.size:
                 supports.setdefault(cols.astype(np.int64).tobytes(), []).append(r)
         elements = [np.frombuffer(key, dtype=np.int64) for key in supports]
-        row_element = np.full(J.shape[0], -1)
+        row_element = np.full(Jc.shape[0], -1)
         for e, rows in enumerate(supports.values()):
             row_element[rows] = e
         # elements of the objective: the blocks of its Hessian (f is separable across them)
@@ -125,18 +145,18 @@ class PartitionedBFGS:
         self.slot_var = np.empty(offset, dtype=np.int64)
         for c in self.classes:
             self.slot_var[c["start"]:c["start"] + c["var"].size] = c["var"].ravel()
-        # where each Jacobian nonzero (r, col) lands: the slot of col in the element of row r
-        Jc = sp.csc_matrix(J_pattern, dtype=float)
-        Jc.sort_indices()
+        # where each Jacobian nonzero (r, col) lands: the slot of col in the element of row r (a
+        # linear variable of the row has a constant entry: its difference is zero, it is dropped)
         self.J_fixed = FixedPattern(Jc)
-        jr = Jc.indices
-        jc = np.repeat(np.arange(Jc.shape[1]), np.diff(Jc.indptr))
         je = row_element[jr]
-        self.J_row = jr
-        self.J_slot = np.empty(jr.size, dtype=np.int64)
-        for idx in range(jr.size):  # once per solve
+        slot = np.full(jr.size, -1, dtype=np.int64)
+        for idx in np.flatnonzero(je >= 0):  # once per solve
             var = elements[je[idx]]
-            self.J_slot[idx] = slot_of[je[idx]] + int(np.searchsorted(var, jc[idx]))
+            pos = int(np.searchsorted(var, jc[idx]))
+            if pos < var.size and var[pos] == jc[idx]:
+                slot[idx] = slot_of[je[idx]] + pos
+        self.J_keep = np.flatnonzero(slot >= 0)
+        self.J_row, self.J_slot = jr[self.J_keep], slot[self.J_keep]
         obj = np.arange(n_obj0, len(elements))
         self.obj_slots = (np.concatenate([slot_of[e] + np.arange(sizes[e]) for e in obj])
                           if obj.size else np.zeros(0, dtype=np.int64))
@@ -165,7 +185,7 @@ class PartitionedBFGS:
         for c in self.classes:
             if c["B"] is None:
                 c["B"] = np.repeat(np.eye(c["k"])[None], c["members"].size, axis=0)
-        return np.concatenate([c["B"].ravel() for c in self.classes])
+        return np.concatenate([c["B"].ravel() for c in self.classes] + [np.zeros(0)])
 
     def matrix(self) -> sp.csc_matrix:
         """The sum of the element matrices (symmetric, full pattern)."""
@@ -175,8 +195,8 @@ class PartitionedBFGS:
 
     def element_gradient_change(self, grad, grad_old, J, J_old, lam_g) -> np.ndarray:
         """``y`` of every element, stacked by slot: the element's own gradient difference."""
-        dJ = (self.J_fixed.values(J) - self.J_fixed.values(J_old)) * lam_g[self.J_row]
-        y = np.bincount(self.J_slot, weights=dJ, minlength=self.n_slots)
+        dJ = (self.J_fixed.values(J) - self.J_fixed.values(J_old))[self.J_keep] * lam_g[self.J_row]
+        y = np.bincount(self.J_slot, weights=dJ, minlength=self.n_slots).astype(float)
         if self.obj_slots.size:
             y[self.obj_slots] += (grad - grad_old)[self.slot_var[self.obj_slots]]
         return y
@@ -193,7 +213,8 @@ class PartitionedBFGS:
             if first:  # scale each B0 = sigma I by y'y / s'y before the first update (N&W Eq. 6.20)
                 sy = np.einsum("ei,ei->e", S, Y)
                 yy = np.einsum("ei,ei->e", Y, Y)
-                sigma = np.where(sy > 1e-300, yy / np.maximum(sy, 1e-300), 1.0)
+                moved = np.einsum("ei,ei->e", S, S) > 1e-28  # else sigma would be round-off
+                sigma = np.where(moved & (sy > 1e-300), yy / np.maximum(sy, 1e-300), 1.0)
                 c["B"] = np.eye(k)[None] * np.clip(sigma, 1e-6, 1e6)[:, None, None]
             _damped_bfgs(c["B"], S, Y)
             # damping drives the curvature of (partly) linear elements to zero; keep every element

@@ -85,7 +85,7 @@ MESSAGES = {
     "nan_at_guess": "NaN or inf in the objective or constraints at the initial guess",
     "qp_failed": "the QP subproblem could not be solved",
     "hessian_failed": "NaN or inf in the Lagrangian Hessian",
-    "barrier_restoration": "the interior start needed a feasibility restoration (fallback=False)",
+    "barrier_restoration": "the interior start needed a feasibility restoration",
 }
 
 
@@ -106,8 +106,9 @@ class SQP(NLPSolver):
     face_step : exact-Hessian QP steps on the active set OSQP identified (True; item 6 above).
     interior_start : a vanishing log-barrier phase first (True; item 7); ``barrier_init`` its
     first barrier parameter (0.1).
-    trust_radius : initial half-width of the box trust region on the scaled step (0.5: the first
-    bang-bang steps of the tether do not overshoot; the plain SQP of item 8 uses 1e3).
+    trust_radius : initial half-width of the box trust region on the scaled step (None: 0.5 when
+    the interior start runs — the first bang-bang steps of the tether do not overshoot — and
+    1e3 otherwise, as in the plain SQP of item 8).
     fallback : when the interior start fails or needs a feasibility restoration, solve again
     from the guess by plain SQP (interior start and face steps off, trust radius 1e3) (True).
     verbose : a line per iteration (False).
@@ -120,7 +121,7 @@ class SQP(NLPSolver):
         "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
         "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,
         "line_search": "filter", "interior_start": True, "barrier_init": 0.1,
-        "face_step": True, "trust_radius": 0.5, "fallback": True,
+        "face_step": True, "trust_radius": None, "fallback": True,
     }
     STATUS_MAP = STATUS_MAP
 
@@ -133,28 +134,52 @@ class SQP(NLPSolver):
             raise DefinitionError(f"sqp option line_search must be 'filter' or 'l1', got {self.settings['line_search']!r}")
         if self.settings["qp_solver"] not in ("osqp", "cvxpy"):
             raise DefinitionError(f"sqp option qp_solver must be 'osqp' or 'cvxpy', got {self.settings['qp_solver']!r}")
+        radius = self.settings["trust_radius"]
+        if radius is not None and not (isinstance(radius, (int, float)) and radius > 0):
+            raise DefinitionError(f"sqp option trust_radius must be None or a positive number, got {radius!r}")
         for key in ("tol", "acceptable_tol"):
             if not (isinstance(self.settings[key], (int, float)) and self.settings[key] > 0):
                 raise DefinitionError(f"sqp option {key} must be a positive number, got {self.settings[key]!r}")
 
-    PLAIN = {"interior_start": False, "face_step": False, "trust_radius": 1e3}
+    PLAIN = {"interior_start": False, "face_step": False}  # the plain active-set SQP (items 1-6)
 
     def solve(self, nlp: NLP) -> NLPResult:
-        run = _Run(nlp, self.settings)
+        s = self.settings
+        run = _Run(nlp, s)
         res = run.run()
-        if not (run.interior and self.settings["fallback"]) or res.native_status in ("converged", "acceptable"):
+        left_iter = s["max_iter"] - res.iterations
+        left_time = s["time_limit"] - res.stats["solve_time"]
+        if not (run.interior and s["fallback"]) or res.native_status in ("converged", "acceptable", "time_limit") \
+                or left_iter <= 0 or left_time <= 0:
             return res
         # the barrier path failed (a degenerate guess such as v = 0 that needs a restoration):
-        # the plain active-set SQP from the guess, with the first attempt's cost in the stats
-        plain = _Run(nlp, {**self.settings, **self.PLAIN}).run()
-        plain.iterations += res.iterations
-        plain.stats["fallback"] = (f"interior start ended '{res.native_status}' after {res.iterations} "
-                                   "iterations; solved again from the guess by plain SQP")
-        for key in ("solve_time", "function_evaluation_time", "qp_time", "hessian_modification_time",
-                    "solver_internal_time", "qp_iterations", "evaluations"):
-            plain.stats[key] += res.stats[key]
-        plain.message += f" (after a fallback: {plain.stats['fallback']})"
-        return plain
+        # the plain active-set SQP from the guess, within what is left of max_iter and time_limit
+        plain = _Run(nlp, {**s, **self.PLAIN, "max_iter": left_iter, "time_limit": left_time}).run()
+        note = (f"interior start ended '{res.native_status}' after {res.iterations} iterations; "
+                "solved again from the guess by plain SQP")
+        first_kkt = res.stats["kkt"]["max"] if res.stats.get("kkt") else math.inf
+        plain_kkt = plain.stats["kkt"]["max"] if plain.stats.get("kkt") else math.inf
+        if plain.native_status not in ("converged", "acceptable", "infeasible") \
+                and res.native_status != "barrier_restoration" and first_kkt < plain_kkt:
+            keep, other = res, plain  # neither ended with an answer: the one nearer a KKT point
+            note += f", which ended '{plain.native_status}' further from a KKT point"
+        else:
+            keep, other = plain, res
+        _merge_attempts(keep, other, res, plain)
+        keep.stats["fallback"] = note
+        keep.message += f" (after a fallback: {note})"
+        return keep
+
+
+def _merge_attempts(keep: NLPResult, other: NLPResult, first: NLPResult, second: NLPResult):
+    """Count both attempts of a fallback in ``keep`` (the other is ``other``): iterations,
+    counters and times summed, the per-iteration histories one after the other."""
+    histories = (first.stats["history"], second.stats["history"])
+    keep.iterations += other.iterations
+    for key, value in other.stats.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            keep.stats[key] = keep.stats.get(key, 0) + value
+    keep.stats["history"] = {k: histories[0].get(k, []) + histories[1].get(k, []) for k in histories[1]}
 
 
 class _Run:
@@ -175,7 +200,7 @@ class _Run:
         self.eq = self.lbg == self.ubg
         self.stats = {k: 0 for k in ("qp_iterations", "polish_successes", "polish_attempts", "backtracks",
                                      "second_order_corrections", "elastic_iterations", "hessian_modifications",
-                                     "evaluations", "face_steps", "face_step_failures", "face_curvature_failures")}
+                                     "evaluations", "face_steps", "face_step_failures", "face_rejections")}
         self.t_eval = self.t_qp = self.t_hess = 0.0
         self.history: dict[str, list] = {k: [] for k in ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit",
                                                          "qp_status", "qp_iter", "hessian")}
@@ -194,8 +219,10 @@ class _Run:
             self.bfgs = DenseBFGS(self.n)
         elif settings["hessian"] == "partitioned-bfgs":
             row, col, shape = pattern_of(self.fn.hess_f_sparsity)
-            self.bfgs = PartitionedBFGS(self.J_pattern, sp.csc_matrix((np.ones(row.size), row, col), shape=shape),
-                                        self.n)
+            Hf = sp.csc_matrix((np.ones(row.size), row, col), shape=shape)
+            row, col, shape = pattern_of(self.fn.jac_g_dependence)
+            dep = sp.csc_matrix((np.ones(row.size), row, col), shape=shape)
+            self.bfgs = PartitionedBFGS(self.J_pattern, Hf, self.n, J_dependence=dep)
         if self.bfgs is not None:  # the QPs' P has the quasi-Newton matrix's pattern
             self.P_pattern = sp.triu(self.P_pattern + sp.triu(self.bfgs.pattern()), format="csc")
         self.backend = (OSQPBackend(self.P_pattern, self.A_pattern, max_iter=settings["qp_max_iter"])
@@ -210,15 +237,19 @@ class _Run:
         self.y_qp = None  # the last accepted QP's multipliers (its active set seeds the next face step)
         self.nu_elastic = 100.0
         self.elastic_mode = False
-        # box trust region on the (scaled, so O(1)) step: grown after full steps at its edge, shrunk
-        # after failed line searches
-        self.radius = float(settings["trust_radius"])
         self.blo = np.flatnonzero((self.lbz > -INF) & (self.lbz < self.ubz))
         self.bhi = np.flatnonzero((self.ubz < INF) & (self.lbz < self.ubz))
         # the interior start needs the filter line search (on the barrier objective) and the exact
         # Hessian; a warm start (multipliers given) starts on the previous active set instead
-        interior = settings["interior_start"] and settings["line_search"] == "filter" \
-            and settings["hessian"] == "exact" and nlp.lam_g0 is None
+        with_interior = settings["interior_start"] and settings["line_search"] == "filter" \
+            and settings["hessian"] == "exact"
+        interior = with_interior and nlp.lam_g0 is None
+        # box trust region on the (scaled, so O(1)) step: grown after full steps at its edge, shrunk
+        # after failed line searches; 0.5 by default with the interior start (warm starts too:
+        # tether 4.0 -> 3.9 A, 44 iterations against 62 with 1e3)
+        radius = settings["trust_radius"]
+        self.radius0 = float(radius) if radius is not None else (0.5 if with_interior else 1e3)
+        self.radius = self.radius0
         self.barrier = float(settings["barrier_init"]) if interior else 0.0
         self.interior = interior
         # face steps are for cold starts too: from a warm start's active set the polish keeps
@@ -423,7 +454,7 @@ class _Run:
                     self.stats["face_steps"] += 1
                     pol.info["face_delta"] = delta
                     return pol
-                self.stats["face_curvature_failures"] += 1
+                self.stats["face_rejections"] += 1  # wrong inertia (or curvature)
                 delta *= 100.0
             return None
         finally:
@@ -625,7 +656,7 @@ class _Run:
                     qp = exact if exact is not None else self.convex_qp(*args, polish=True)
                 ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
-                        and restorations < 3 and self.radius >= min(1.0, s["trust_radius"]):
+                        and restorations < 3 and self.radius >= min(1.0, self.radius0):
                     if s["verbose"]:
                         print(f"       restoration phase: QP {qp.status}, |y| = {ymax:.1e}", file=self.out)
                     if self.barrier and s["fallback"]:  # plain SQP from the guess does better (SQP.solve)
@@ -773,7 +804,8 @@ class _Run:
             if float(np.max(np.abs(gradth), initial=0.0)) <= 1e-10 * max(1.0, np.sqrt(2 * theta)):
                 # stationary: infeasible unless the violation left is a degenerate Jacobian's
                 # round-off (brachistochrone from v = 0: |r| 3e-8 with J_r'r = 1e-10)
-                small = float(np.max(np.abs(r), initial=0.0)) <= 1e-6
+                small = float(np.max(np.abs(r), initial=0.0)) <= 100 * self.s["tol"] * max(
+                    1.0, float(np.max(np.abs(g), initial=0.0)))
                 return z, g, "feasible" if small else "infeasible"
             JtJ = sp.csc_matrix(Jr.T @ Jr)
             scale = max(float(abs(JtJ).max()) if JtJ.nnz else 1.0, 1e-300)
