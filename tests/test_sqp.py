@@ -186,7 +186,7 @@ def test_brachistochrone_matches_ipopt(scheme, nodes):
     assert sq.success, sq.message
     assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
     k_sq, k_ip = sq.kkt_residuals(), ip.kkt_residuals()
-    assert k_sq.max <= max(k_ip.max, 1e-8)
+    assert k_sq.max <= k_ip.max  # the criterion: no larger than IPOPT's, same residual function
     for key in ("qp_iterations", "polish_successes", "backtracks", "second_order_corrections",
                 "elastic_iterations", "function_evaluation_time", "qp_time"):
         assert key in sq.stats

@@ -551,10 +551,11 @@ class _Run:
         restorations = 0
         best_acceptable = None
         converged_at = None
+        extra = 0
         k = 0
         status = "max_iterations"
         for k in range(s["max_iter"] + 1):
-            if converged_at is not None and (kkt.max < 0.1 * converged_at[5].max or k >= converged_at[6] + 5):
+            if converged_at is not None and (kkt.max < 0.1 * converged_at[5].max or k >= converged_at[6] + extra):
                 if kkt.max >= converged_at[5].max:  # the plain SQP steps did not improve it: keep that point
                     z, f, g, lam_g, lam_x, kkt = converged_at[:6]
                 status = "converged"
@@ -565,8 +566,14 @@ class _Run:
                     # converged with the barrier still on (complementarity ~ mu): drop it and let a
                     # few plain SQP steps on the true bounds finish, keeping this point if they do not
                     converged_at = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt, k)
+                    extra = 5
                     self.barrier = 0.0
                     self.filter = []
+                elif kkt.max > 0.1 * s["tol"] and k > 0:
+                    # only just below tol: up to two more steps (superlinear here, so cheap) to land
+                    # well inside it, keeping this point if they do not improve it
+                    converged_at = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt, k)
+                    extra = 2
                 else:
                     status = "converged"
                     self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
