@@ -100,7 +100,9 @@ class SQP(NLPSolver):
     hessian : ``"exact"`` (default), ``"bfgs"`` (dense damped BFGS, small problems) or
     ``"partitioned-bfgs"`` (sparse: damped BFGS per element function, :mod:`.quasi_newton`).
     qp_solver : ``"osqp"`` (default) or ``"cvxpy"``; ``cvxpy_solver``: the solver cvxpy uses.
-    qp_max_iter : OSQP iterations per QP (20000).  polish : our active-set polish (True).
+    qp_max_iter : OSQP iterations per QP (5000: OSQP only has to propose the active set, the
+    polish solves the QP; brachistochrone 200 nodes: 2.8 s instead of 4.3 s with 20000).
+    polish : our active-set polish (True).
     second_order_correction : (True).  elastic : elastic mode (True).
     line_search : ``"filter"`` (default) or ``"l1"`` (merit function).
     face_step : exact-Hessian QP steps on the active set OSQP identified (True; item 6 above).
@@ -118,7 +120,7 @@ class SQP(NLPSolver):
     description = "octrans SQP: exact Hessian, OSQP subproblems with active-set polish, filter line search"
     options: ClassVar[dict[str, Any]] = {
         "tol": 1e-8, "acceptable_tol": 1e-5, "max_iter": 300, "time_limit": math.inf,
-        "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 20000,
+        "hessian": "exact", "qp_solver": "osqp", "cvxpy_solver": None, "qp_max_iter": 5000,
         "polish": True, "second_order_correction": True, "elastic": True, "verbose": False,
         "line_search": "filter", "interior_start": True, "barrier_init": 0.1,
         "face_step": True, "trust_radius": None, "fallback": True,
