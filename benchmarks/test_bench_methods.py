@@ -68,3 +68,28 @@ def test_tether_warm_resolve(benchmark, solver):
                              kwargs={"nodes": 400, "solver": name, "solver_options": options, "guess": base},
                              rounds=1, iterations=1)
     _record(benchmark, sol)
+
+
+WARM_CASES = {
+    # a parameter change on a smooth problem, and a mesh refinement of it
+    "brachistochrone-xf-10.5": (oc.problem("brachistochrone"), 200, oc.problem("brachistochrone", x_final=10.5), 200),
+    "brachistochrone-mesh-40-200": (oc.problem("brachistochrone"), 40, oc.problem("brachistochrone"), 200),
+}
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("case", list(WARM_CASES))
+def test_warm_against_cold(benchmark, case, solver):
+    """A warm-started re-solve, with the cold solve of the same problem in ``extra_info`` (one
+    run each, so the ratio ``cold_time / warm_time`` is measured in the same run)."""
+    benchmark.group = f"warm-{case}"
+    base_problem, base_nodes, problem, nodes = WARM_CASES[case]
+    base = oc.solve(base_problem, "hermite-simpson", nodes=base_nodes, solver=solver)
+    cold = oc.solve(problem, "hermite-simpson", nodes=nodes, solver=solver)
+    sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
+                             kwargs={"nodes": nodes, "solver": solver, "guess": base}, rounds=1, iterations=1)
+    benchmark.extra_info.update(cold_time=cold.stats["solve_time"], warm_time=sol.stats["solve_time"],
+                                cold_over_warm=cold.stats["solve_time"] / sol.stats["solve_time"],
+                                cold_iterations=cold.stats["iterations"])
+    assert sol.objective == pytest.approx(cold.objective, rel=1e-8)
+    _record(benchmark, sol)
