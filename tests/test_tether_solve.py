@@ -70,3 +70,16 @@ def test_reproduce_end_to_end(tmp_path):
     assert "| boost, librating |" in r.stdout and "+229.6" in r.stdout  # ours beside the paper's
     sol = oc.load(tmp_path / "tether-boost-librating.npz")
     assert sol.success and sol.stats["variables"] == 40 * 11
+
+
+def test_sqp_reaches_the_tightly_converged_ipopt_optimum():
+    """Non-librating deboost, 400 nodes: our SQP (defaults) and IPOPT at tol = 1e-12 agree to
+    1e-8 in the objective (measured 3e-10), while IPOPT at its default tol = 1e-8 stops 1e-6
+    away (its final barrier term on ~800 active bounds); KKT residuals 1e-13 or better."""
+    p = oc.problem("tether", maneuver="deboost", librations=False)
+    sq = oc.solve(p, "hermite-simpson", nodes=400, solver="sqp")
+    tight = oc.solve(p, "hermite-simpson", nodes=400, solver="ipopt", solver_options={"tol": 1e-12})
+    assert sq.success and tight.success
+    assert sq.objective == pytest.approx(tight.objective, rel=1e-8)
+    assert sq.kkt_residuals().max < 1e-12
+    assert delta_a_km(p, sq) == pytest.approx(-237.7, abs=0.3)
