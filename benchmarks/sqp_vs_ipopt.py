@@ -5,7 +5,6 @@ status, Δa (tether), objective, relative objective difference to IPOPT, iterati
 and the KKT residual of :mod:`octrans.kkt` (the same function for both solvers).
 """
 import octrans as oc
-
 from octrans.solvers.sqp import SQP
 
 # our SQP as it comes, and its plain active-set SQP alone (no interior start, no face steps)

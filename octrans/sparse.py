@@ -35,6 +35,10 @@ class FixedPattern:
         self.nnz = self.keys.size
         self._last = None  # (format, indptr, indices, positions) of the last CSC/CSR structure
 
+    def positions(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Indices into the pattern's values of the entries ``(rows[i], cols[i])`` (all in it)."""
+        return np.searchsorted(self.keys, np.asarray(cols, np.int64) * self.shape[0] + np.asarray(rows, np.int64))
+
     def values(self, M: sp.spmatrix) -> np.ndarray:
         """Values of ``M`` in the pattern's order (entries outside the pattern are an error).
 
@@ -46,10 +50,8 @@ class FixedPattern:
             if fmt == M.format and np.array_equal(indptr, M.indptr) and np.array_equal(indices, M.indices):
                 return np.bincount(pos, weights=M.data, minlength=self.nnz)
         coo = sp.coo_matrix(M)
-        keys = coo.col.astype(np.int64) * self.shape[0] + coo.row
-        pos = np.searchsorted(self.keys, keys)
-        pos = np.minimum(pos, self.nnz - 1)
-        if coo.nnz and not np.all(self.keys[pos] == keys):
+        pos = np.minimum(self.positions(coo.row, coo.col), self.nnz - 1)
+        if coo.nnz and not np.all(self.keys[pos] == coo.col.astype(np.int64) * self.shape[0] + coo.row):
             raise ValueError("matrix has entries outside the fixed sparsity pattern")
         if compressed:  # coo_matrix of a canonical CSC/CSR keeps its storage order
             self._last = (M.format, M.indptr.copy(), M.indices.copy(), pos)

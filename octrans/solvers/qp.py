@@ -83,17 +83,13 @@ class FaceKKT:
         ar, ac = self.A_fixed.indices, np.repeat(np.arange(n), np.diff(self.A_fixed.indptr))  # A_g[ar, ac]
         rows = np.concatenate([pr, ac, n + np.arange(m)])
         cols = np.concatenate([pc, n + ar, n + np.arange(m)])
-        U = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(N, N))
-        U.sort_indices()
-        self.indices, self.indptr = U.indices.copy(), U.indptr.copy()
-        keys = np.repeat(np.arange(N), np.diff(U.indptr)).astype(np.int64) * N + U.indices
-        self.pos_P = np.searchsorted(keys, pc.astype(np.int64) * N + pr)
-        self.pos_A = np.searchsorted(keys, (n + ar).astype(np.int64) * N + ac)
-        self.pos_D = np.searchsorted(keys, (n + np.arange(m)).astype(np.int64) * (N + 1))
+        K = FixedPattern(sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(N, N)))
+        self.indices, self.indptr = K.indices, K.indptr
+        self.pos_P = K.positions(pr, pc)
+        self.pos_A = K.positions(ac, n + ar)
+        self.pos_D = K.positions(n + np.arange(m), n + np.arange(m))
+        self.pos_Pdiag = K.positions(np.arange(n), np.arange(n))
         self.P_row, self.P_col, self.A_row, self.A_col = pr, pc, ar, ac
-        self.P_diag = pr == pc
-        self.pos_Pdiag = np.empty(n, dtype=np.int64)
-        self.pos_Pdiag[pr[self.P_diag]] = self.pos_P[self.P_diag]
         self.solver = None
         self.factorisations = 0
 
@@ -177,10 +173,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
     upper &= ~lower
     Pc = sp.csc_matrix(P)
-    if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, A[:bound_rows])):
+    Ag = A[:bound_rows] if kkt is not None else None
+    if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, Ag)):
         kkt = None
     seen = set()
-    inertia_ok = None
     for it in range(max_iter):
         key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
         if key in seen:  # the active-set iteration cycles (nearly degenerate constraints): give up now
@@ -206,7 +202,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         if fact is not None:
             U0, inertia_ok = fact
             rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
-                                  np.where(general[:bound_rows], bvals[:bound_rows] - A[:bound_rows] @ xs, 0.0)])
+                                  np.where(general[:bound_rows], bvals[:bound_rows] - Ag @ xs, 0.0)])
             sol, res = kkt.solve(U0, rhs)
             if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
                 xs[free] = sol[:n][free]

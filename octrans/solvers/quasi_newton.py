@@ -118,7 +118,7 @@ class PartitionedBFGS:
         Hf = Hf + Hf.T
         n_obj0 = len(elements)
         if Hf.nnz:
-            ncomp, label = connected_components(Hf, directed=False)
+            _, label = connected_components(Hf, directed=False)
             touched = np.zeros(n, dtype=bool)
             touched[Hf.nonzero()[0]] = True
             for c in np.unique(label[touched]):
@@ -129,37 +129,35 @@ class PartitionedBFGS:
                 f"sqp option hessian='partitioned-bfgs': one element function couples {sizes.max()} variables "
                 f"(at most {self.MAX_ELEMENT}); the Lagrangian is not partially separable enough, use "
                 "hessian='exact'")
-        # size classes: elements of equal size are updated together, B[class] of shape (E, k, k)
+        # size classes: elements of equal size are updated together, B[class] of shape (E, k, k);
+        # slots: the elements' variables, stacked class by class
         self.classes = []
-        slot_of = {}
+        slot_start = np.zeros(sizes.size, dtype=np.int64)
         offset = 0
         for k in np.unique(sizes):
             members = np.flatnonzero(sizes == k)
             var = np.stack([elements[e] for e in members])
-            self.classes.append({"k": int(k), "members": members, "var": var,
-                                 "B": None, "start": offset})
-            for i, e in enumerate(members):
-                slot_of[e] = offset + i * k
+            self.classes.append({"k": int(k), "members": members, "var": var, "B": None, "start": offset})
+            slot_start[members] = offset + k * np.arange(members.size)
             offset += members.size * k
         self.n_slots = offset
         self.slot_var = np.empty(offset, dtype=np.int64)
         for c in self.classes:
             self.slot_var[c["start"]:c["start"] + c["var"].size] = c["var"].ravel()
+        # (element, variable) -> slot, for every variable of every element
+        ev_e = np.repeat(np.arange(sizes.size), sizes)
+        ev_var = np.concatenate(elements + [np.zeros(0, dtype=np.int64)])
+        ev_slot = slot_start[ev_e] + np.arange(ev_e.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+        ev_key = ev_e.astype(np.int64) * n + ev_var  # sorted: elements in order, variables sorted
         # where each Jacobian nonzero (r, col) lands: the slot of col in the element of row r (a
         # linear variable of the row has a constant entry: its difference is zero, it is dropped)
         self.J_fixed = FixedPattern(Jc)
         je = row_element[jr]
-        slot = np.full(jr.size, -1, dtype=np.int64)
-        for idx in np.flatnonzero(je >= 0):  # once per solve
-            var = elements[je[idx]]
-            pos = int(np.searchsorted(var, jc[idx]))
-            if pos < var.size and var[pos] == jc[idx]:
-                slot[idx] = slot_of[je[idx]] + pos
-        self.J_keep = np.flatnonzero(slot >= 0)
-        self.J_row, self.J_slot = jr[self.J_keep], slot[self.J_keep]
-        obj = np.arange(n_obj0, len(elements))
-        self.obj_slots = (np.concatenate([slot_of[e] + np.arange(sizes[e]) for e in obj])
-                          if obj.size else np.zeros(0, dtype=np.int64))
+        key = je.astype(np.int64) * n + jc
+        pos = np.minimum(np.searchsorted(ev_key, key), max(ev_key.size - 1, 0))
+        self.J_keep = np.flatnonzero((je >= 0) & (ev_key[pos] == key)) if ev_key.size else np.zeros(0, dtype=int)
+        self.J_row, self.J_slot = jr[self.J_keep], ev_slot[pos[self.J_keep]]
+        self.obj_slots = ev_slot[ev_e >= n_obj0]
         # the assembled matrix: every element's k x k block summed into one fixed CSC pattern
         rows, cols = [], []
         for c in self.classes:
@@ -168,12 +166,8 @@ class PartitionedBFGS:
             cols.append(np.tile(V, (1, c["k"])).ravel())
         rows = np.concatenate(rows + [np.arange(n)])
         cols = np.concatenate(cols + [np.arange(n)])
-        patt = sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-        patt.sort_indices()
-        self.P_fixed = FixedPattern(patt)
-        keys = np.repeat(np.arange(n), np.diff(self.P_fixed.indptr)).astype(np.int64) * n + self.P_fixed.indices
-        self.entry_pos = np.searchsorted(keys, cols.astype(np.int64) * n + rows)
-        self.diag_pos = self.entry_pos[-n:]
+        self.P_fixed = FixedPattern(sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n)))
+        self.entry_pos = self.P_fixed.positions(rows, cols)
         self.elements = len(elements)
         self.updates = 0
         self.floor = 1e-8  # a small multiple of I: variables in no element still get curvature

@@ -35,11 +35,12 @@ Three parts that make it follow IPOPT's path on bang-bang (LP-like) problems, on
    driven to zero superlinearly, so the iterates follow an approximate central path until the
    active set settles — the path IPOPT takes, which on bang-bang problems with many local optima
    tends to the same optimum as IPOPT.  Off for warm starts (they begin on the previous active set).
-   The box trust region starts at ``trust_radius = 0.5`` (scaled units) so that the first
-   bang-bang steps do not overshoot.
+   The box trust region then starts at 0.5 (scaled units; ``trust_radius=None``) so that the
+   first bang-bang steps do not overshoot.
 8. ``fallback``: when the interior start fails or needs a feasibility restoration (a degenerate
    guess such as the brachistochrone's ``v = 0``), the problem is solved again from the guess by
-   the plain active-set SQP (items 1-5, trust radius 1e3); ``stats["fallback"]`` says so.
+   the plain active-set SQP (items 1-5, ``SQP.PLAIN``; trust radius 1e3 unless one is given),
+   within what is left of ``max_iter`` and ``time_limit``; ``stats["fallback"]`` says so.
 """
 from __future__ import annotations
 
@@ -58,7 +59,15 @@ from ..sparse import casadi_to_scipy, pattern_of
 from ..status import ADVICE, Status
 from .base import NLPResult, NLPSolver
 from .convexify import Convexifier, Modification, symmetric_from_upper
-from .qp import INF, CvxpyBackend, FaceKKT, OSQPBackend, QPResult, active_set_polish, qp_residual
+from .qp import (
+    INF,
+    CvxpyBackend,
+    FaceKKT,
+    OSQPBackend,
+    QPResult,
+    active_set_polish,
+    qp_residual,
+)
 from .quasi_newton import DenseBFGS, PartitionedBFGS
 
 STATUS_MAP = {
@@ -112,7 +121,7 @@ class SQP(NLPSolver):
     the interior start runs — the first bang-bang steps of the tether do not overshoot — and
     1e3 otherwise, as in the plain SQP of item 8).
     fallback : when the interior start fails or needs a feasibility restoration, solve again
-    from the guess by plain SQP (interior start and face steps off, trust radius 1e3) (True).
+    from the guess by plain SQP (``SQP.PLAIN``: interior start and face steps off) (True).
     verbose : a line per iteration (False).
     """
 
@@ -143,7 +152,8 @@ class SQP(NLPSolver):
             if not (isinstance(self.settings[key], (int, float)) and self.settings[key] > 0):
                 raise DefinitionError(f"sqp option {key} must be a positive number, got {self.settings[key]!r}")
 
-    PLAIN = {"interior_start": False, "face_step": False}  # the plain active-set SQP (items 1-6)
+    #: the plain active-set SQP (items 1-5 of the module docstring), what the fallback (item 8) runs
+    PLAIN: ClassVar[dict[str, bool]] = {"interior_start": False, "face_step": False}
 
     def solve(self, nlp: NLP) -> NLPResult:
         s = self.settings
@@ -163,19 +173,20 @@ class SQP(NLPSolver):
         plain_kkt = plain.stats["kkt"]["max"] if plain.stats.get("kkt") else math.inf
         if plain.native_status not in ("converged", "acceptable", "infeasible") \
                 and res.native_status != "barrier_restoration" and first_kkt < plain_kkt:
-            keep, other = res, plain  # neither ended with an answer: the one nearer a KKT point
+            keep = res  # neither ended with an answer: the one nearer a KKT point
             note += f", which ended '{plain.native_status}' further from a KKT point"
         else:
-            keep, other = plain, res
-        _merge_attempts(keep, other, res, plain)
+            keep = plain
+        _merge_attempts(keep, res, plain)
         keep.stats["fallback"] = note
         keep.message += f" (after a fallback: {note})"
         return keep
 
 
-def _merge_attempts(keep: NLPResult, other: NLPResult, first: NLPResult, second: NLPResult):
-    """Count both attempts of a fallback in ``keep`` (the other is ``other``): iterations,
-    counters and times summed, the per-iteration histories one after the other."""
+def _merge_attempts(keep: NLPResult, first: NLPResult, second: NLPResult):
+    """Count both attempts of a fallback in ``keep`` (one of them): iterations, counters and
+    times summed, the per-iteration histories one after the other."""
+    other = second if keep is first else first
     histories = (first.stats["history"], second.stats["history"])
     keep.iterations += other.iterations
     for key, value in other.stats.items():
@@ -254,8 +265,8 @@ class _Run:
         self.radius = self.radius0
         self.barrier = float(settings["barrier_init"]) if interior else 0.0
         self.interior = interior
-        # face steps are for cold starts too: from a warm start's active set the polish keeps
-        # failing on the bounds that must move (tether 4.0 -> 3.9 A: 11 s with, 4 s without)
+        # face steps are for cold starts only: from a warm start's active set the polish keeps
+        # failing on the bounds that must move (tether 4.0 -> 3.9 A: 12.6 s with, 3.7 s without)
         self.face_steps = bool(settings["face_step"]) and nlp.lam_g0 is None
     # -- evaluations --------------------------------------------------------------
     def evaluate(self, z):
@@ -564,18 +575,17 @@ class _Run:
                 self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
                 break
             if kkt.max <= s["tol"] and converged_at is None:
-                if self.barrier or self.barrier_dropped_at == k - 1:
-                    # converged with the barrier still on (complementarity ~ mu): drop it and let a
-                    # few plain SQP steps on the true bounds finish, keeping this point if they do not
+                # converged with the barrier still on (complementarity ~ mu): drop it and let up to
+                # five plain SQP steps on the true bounds finish; only just below tol: up to two
+                # more (superlinear) steps to land well inside it; either way this point is kept
+                # if they do not improve it
+                barrier_on = bool(self.barrier) or self.barrier_dropped_at == k - 1
+                if barrier_on or (kkt.max > 0.1 * s["tol"] and k > 0):
                     converged_at = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt, k)
-                    extra = 5
-                    self.barrier = 0.0
-                    self.filter = []
-                elif kkt.max > 0.1 * s["tol"] and k > 0:
-                    # only just below tol: up to two more steps (superlinear here, so cheap) to land
-                    # well inside it, keeping this point if they do not improve it
-                    converged_at = (z.copy(), f, g.copy(), lam_g.copy(), lam_x.copy(), kkt, k)
-                    extra = 2
+                    extra = 5 if barrier_on else 2
+                    if barrier_on:
+                        self.barrier = 0.0
+                        self.filter = []
                 else:
                     status = "converged"
                     self.log(k, f, kkt, 0.0, 0.0, f + nu * self.violation(g), None, None)
