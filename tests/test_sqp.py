@@ -156,6 +156,55 @@ def test_face_kkt_against_dense_solve_and_inertia(seed):
     assert inertia_ok == (seed not in (1, 5))  # both outcomes are exercised
 
 
+def _sparse_face(seed):
+    """A face of a sparse QP whose rows AMD eliminates early: an indefinite P of size 1e-3 and
+    constraint rows with one or two nonzeros."""
+    rng = np.random.default_rng(seed)
+    n, m = 60, 40
+    M = sp.random(n, n, density=0.08, random_state=rng)
+    P = (M + M.T).tocsc() * 1e-3
+    Ag = (sp.random(m, n, density=0.04, random_state=rng) + sp.eye(m, n)).tocsc()
+    return P, Ag, rng.normal(size=n + m)
+
+
+def test_face_kkt_dual_regularisation_keeps_the_unpivoted_ldl_stable():
+    """With the dual regularisation at 1e-11 eliminating a row first multiplies errors by ~1e11:
+    refined residuals up to O(1) on these faces; the default 1e-9 solves them like a dense solve."""
+    worst_old, count = 0.0, 0
+    for seed in (0, 2, 3, 4, 5, 6, 7):
+        P, Ag, rhs = _sparse_face(seed)
+        n, m = Ag.shape[1], Ag.shape[0]
+        K0 = np.block([[P.toarray(), Ag.toarray().T], [Ag.toarray(), np.zeros((m, m))]])
+        dense = np.linalg.solve(K0, rhs)
+        for reg_dual in (1e-9, 1e-11):
+            kkt = FaceKKT(abs(P) + sp.identity(n), Ag != 0, reg_dual=reg_dual)
+            assert kkt.load(P, Ag)
+            fact = kkt.factor(np.zeros(n, dtype=bool), np.ones(m, dtype=bool))
+            assert fact is not None
+            sol, res = kkt.solve(fact[0], rhs)
+            if reg_dual == 1e-9:
+                assert res < 1e-9
+                np.testing.assert_allclose(sol, dense, atol=1e-7 * np.abs(dense).max())
+                count += 1
+            else:
+                worst_old = max(worst_old, res)
+    assert count == 7 and worst_old > 1e-6  # the old setting fails on these faces
+
+
+def test_polish_gives_up_on_a_singular_face():
+    """Two copies of one active row make the face's KKT matrix singular: the polish says so (None)
+    after one factorisation instead of iterating on a system it cannot solve."""
+    n = 4
+    P = sp.identity(n, format="csc")
+    Ag = sp.csr_matrix(np.array([[1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]]))
+    A = sp.vstack([Ag, sp.identity(n)], format="csc")
+    l = np.concatenate([[1.0, 2.0], np.full(n, -10.0)])  # inconsistent copies: x0 + x1 = 1 and = 2
+    u = np.concatenate([[1.0, 2.0], np.full(n, 10.0)])
+    kkt = FaceKKT(P, Ag)
+    res = active_set_polish(P, np.zeros(n), A, l, u, np.zeros(n), np.zeros(n + 2), bound_rows=2, kkt=kkt)
+    assert res is None and kkt.factorisations == 1
+
+
 def test_elastic_qp_on_inconsistent_linearisation():
     """z1 = 1 and z1 = 2 linearised: the elastic QP splits the difference, total slack 1."""
     z = ca.MX.sym("z", 2)

@@ -58,8 +58,8 @@ class FaceKKT:
 
     On a working set (active general rows ``W``, variables ``F`` fixed at a bound) the system
 
-        [P_ff + reg I   A_Wf' ] [x_f]   [-q_f - P_fF x_F]
-        [A_Wf          -reg I ] [y_W] = [ b_W - A_WF x_F]
+        [P_ff + reg I   A_Wf'        ] [x_f]   [-q_f - P_fF x_F]
+        [A_Wf          -reg_dual I   ] [y_W] = [ b_W - A_WF x_F]
 
     is embedded in the full ``(n + m)`` pattern of ``[[P, A_g'], [A_g, 0]]``: a fixed variable's
     row and column become a unit diagonal (``x_j`` = its bound), an inactive row's a ``-1``
@@ -68,13 +68,22 @@ class FaceKKT:
     numerical LDL' factorisation.  The signs of ``D`` give the inertia (Sylvester's law): the
     reduced Hessian ``Z'PZ`` on the face is positive definite iff ``D`` has ``n`` positive and
     ``m`` negative entries (Nocedal & Wright 2006, Thm 16.3) — the test IPOPT makes.
+
+    The factorisation has no pivoting, so the regularisations set its stability.  Eliminating an
+    active row first (AMD often does) adds ``A_r' A_r / reg_dual`` to the rest: with
+    ``reg_dual = 1e-11`` that is a growth of ``1e11`` and refined residuals of ``1e-4 .. 1`` on the
+    librating tether, while ``1e-9`` solves the same faces to ``1e-16`` in one or two refinement
+    steps (the refinement contracts by about ``reg_dual / sigma_min(K)``).  The trade-off is the
+    one of quasi-definite factorisations (Gill, Saunders & Shinnerl, SIAM J. Matrix Anal. Appl.
+    17, 1996; OSQP's ``-1/rho`` block).
     """
 
-    def __init__(self, P_pattern: sp.spmatrix, Ag_pattern: sp.spmatrix, reg: float = 1e-11):
+    def __init__(self, P_pattern: sp.spmatrix, Ag_pattern: sp.spmatrix, reg: float = 1e-11,
+                 reg_dual: float = 1e-9):
         import qdldl  # noqa: F401  (OSQP's own LDL' package; fail here, not mid-solve)
 
         n, m = P_pattern.shape[0], Ag_pattern.shape[0]
-        self.n, self.m, self.reg = n, m, reg
+        self.n, self.m, self.reg, self.reg_dual = n, m, reg, reg_dual
         self.P_fixed = FixedPattern(sp.triu(abs(sp.csc_matrix(P_pattern)) + sp.identity(n)))
         self.A_fixed = FixedPattern(abs(sp.csc_matrix(Ag_pattern)))
         N = n + m
@@ -115,7 +124,7 @@ class FaceKKT:
         U0 = sp.csc_matrix((data.copy(), self.indices, self.indptr), shape=(self.n + self.m,) * 2)
         free = np.flatnonzero(~fixed)
         data[self.pos_Pdiag[free]] += self.reg
-        data[self.pos_D[active]] = -self.reg
+        data[self.pos_D[active]] = -self.reg_dual
         U = sp.csc_matrix((data, self.indices, self.indptr), shape=U0.shape)
         try:
             if self.solver is None:
@@ -132,7 +141,8 @@ class FaceKKT:
         return U0, bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
 
     def solve(self, U0, rhs):
-        """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``."""
+        """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
+        returns the iterate of least residual and that residual (max norm)."""
         d0 = U0.diagonal()
         UT = U0.T.tocsr()
 
@@ -142,12 +152,17 @@ class FaceKKT:
         sol = self.solver.solve(rhs)
         tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
         r = rhs - K0(sol)
+        best, best_res = sol, float(np.max(np.abs(r), initial=0.0))
         for _ in range(5):
-            if not np.all(np.isfinite(sol)) or np.max(np.abs(r), initial=0.0) < tol:
+            if not np.all(np.isfinite(sol)) or best_res < tol:
                 break
             sol = sol + self.solver.solve(r)
             r = rhs - K0(sol)
-        return sol, float(np.max(np.abs(r), initial=0.0))
+            res = float(np.max(np.abs(r), initial=0.0))
+            if not res < best_res:  # the refinement stalls or diverges (a singular K0)
+                break
+            best, best_res = sol, res
+        return best, best_res
 
 
 def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
@@ -207,8 +222,12 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
                 xs[free] = sol[:n][free]
                 ys[:bound_rows] = sol[n:]
-            else:  # LDL' without pivoting was unstable here: the pivoting LU below instead
-                fact = inertia_ok = None
+            else:
+                # with these regularisations a residual that refinement cannot reduce means a
+                # (numerically) singular face: dependent active constraints, where the working
+                # set cannot settle (measured on the tether: every such face ended the polish
+                # without a result, after up to 8 more factorisations by the LU below)
+                return None
         if fact is None:
             Aw = A[idx]
             Pf = Pc[free][:, free] if fixed.any() else Pc
