@@ -468,3 +468,27 @@ def test_fallback_stays_within_max_iter():
     res = SQP(max_iter=3).solve(hs071())
     assert res.iterations <= 3
     assert res.status in (oc.Status.MAX_ITERATIONS, oc.Status.OPTIMAL_INACCURATE)
+
+
+def test_numeric_function_matches_casadi_on_sparse_outputs():
+    """The buffered evaluation the SQP uses == CasADi's own, with structurally zero entries kept:
+    a zero objective (no nonzeros), a gradient of a subset of the variables, a sparse Jacobian."""
+    import casadi as ca
+
+    from octrans.sparse import NumericFunction, casadi_to_scipy
+
+    z = ca.MX.sym("z", 4)
+    f0 = ca.MX(1, 1)  # structurally zero
+    g = ca.vertcat(z[0] * z[1], ca.sin(z[3]), ca.MX(1, 1))
+    fn = ca.Function("t", [z], [f0, ca.gradient(z[2] ** 2, z), g, ca.jacobian(g, z)])
+    nf = NumericFunction(fn)
+    zv = np.array([0.5, -2.0, 3.0, 0.25])
+    out = nf(zv)
+    ref = fn(zv)
+    assert nf.dense(0, out[0]).tolist() == [0.0]
+    np.testing.assert_array_equal(nf.dense(1, out[1]), np.asarray(ref[1]).ravel())
+    np.testing.assert_array_equal(nf.dense(2, out[2]), np.asarray(ref[2]).ravel())
+    np.testing.assert_array_equal(nf.csc(3, out[3]).toarray(), casadi_to_scipy(ref[3]).toarray())
+    out2 = nf(2 * zv)  # buffers are reused: the first result is a copy, not a view
+    np.testing.assert_array_equal(nf.dense(1, out[1]), np.asarray(ref[1]).ravel())
+    np.testing.assert_array_equal(nf.dense(1, out2[1]), [0, 0, 12.0, 0])

@@ -55,7 +55,7 @@ import scipy.sparse as sp
 from ..errors import DefinitionError
 from ..kkt import kkt_residuals
 from ..nlp import NLP
-from ..sparse import casadi_to_scipy, pattern_of
+from ..sparse import NumericFunction, pattern_of
 from ..status import ADVICE, Status
 from .base import NLPResult, NLPSolver
 from .convexify import Convexifier, Modification, symmetric_from_upper
@@ -207,6 +207,8 @@ class _Run:
         self.nlp, self.s = nlp, settings
         self.out = sys.stdout
         self.fn = nlp.functions
+        self.fg, self.grad_f, self.jac_g, self.hess_lag = (
+            NumericFunction(f) for f in (self.fn.fg, self.fn.grad_f, self.fn.jac_g, self.fn.hess_lag))
         self.n, self.m = nlp.n, nlp.m
         self.lbz, self.ubz = np.asarray(nlp.lbz, float), np.asarray(nlp.ubz, float)
         self.lbg, self.ubg = np.asarray(nlp.lbg, float), np.asarray(nlp.ubg, float)
@@ -273,8 +275,8 @@ class _Run:
         t = time.perf_counter()
         self.stats["evaluations"] += 1
         try:
-            f, g = self.fn.fg(z)
-            f, g = float(f), np.asarray(g, dtype=float).ravel()
+            f, g = self.fg(z)
+            f, g = float(self.fg.dense(0, f)[0]), self.fg.dense(1, g)
         except RuntimeError:
             f, g = math.nan, np.full(self.m, math.nan)
         self.t_eval += time.perf_counter() - t
@@ -282,14 +284,14 @@ class _Run:
 
     def derivatives(self, z):
         t = time.perf_counter()
-        _, grad = self.fn.grad_f(z)
-        _, jac = self.fn.jac_g(z)
+        grad = self.grad_f.dense(1, self.grad_f(z)[1])
+        jac = self.jac_g.csc(1, self.jac_g(z)[1])
         self.t_eval += time.perf_counter() - t
-        return np.asarray(grad, dtype=float).ravel(), casadi_to_scipy(jac)
+        return grad, jac
 
     def hessian(self, z, lam_g):
         t = time.perf_counter()
-        H = casadi_to_scipy(self.fn.hess_lag(z, 1.0, lam_g))
+        H = self.hess_lag.csc(0, self.hess_lag(z, 1.0, lam_g)[0])
         self.t_eval += time.perf_counter() - t
         return H
 
