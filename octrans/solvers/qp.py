@@ -222,12 +222,8 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
                 xs[free] = sol[:n][free]
                 ys[:bound_rows] = sol[n:]
-            else:
-                # with these regularisations a residual that refinement cannot reduce means a
-                # (numerically) singular face: dependent active constraints, where the working
-                # set cannot settle (measured on the tether: every such face ended the polish
-                # without a result, after up to 8 more factorisations by the LU below)
-                return None
+            else:  # LDL' without pivoting was unstable here: the pivoting LU below instead
+                fact = inertia_ok = None
         if fact is None:
             Aw = A[idx]
             Pf = Pc[free][:, free] if fixed.any() else Pc
@@ -241,12 +237,15 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             except RuntimeError:
                 return None
             sol = lu.solve(rhs)
+            scale = max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
             for _ in range(3):  # iterative refinement against the unregularised system
                 r = rhs - K0 @ sol
-                if np.max(np.abs(r), initial=0.0) < 1e-14 * max(1.0, np.max(np.abs(rhs), initial=0.0)):
+                if np.max(np.abs(r), initial=0.0) < 1e-14 * scale:
                     break
                 sol = sol + lu.solve(r)
-            if not np.all(np.isfinite(sol)):
+            if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - K0 @ sol), initial=0.0) > 1e-8 * scale:
+                # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
+                # active constraints where the working set cannot settle — say so now
                 return None
             xs[free] = sol[:nf]
             ys[idx] = sol[nf:]

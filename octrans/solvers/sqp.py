@@ -547,7 +547,7 @@ class _Run:
         self.theta_min = 1e-4 * max(1.0, theta0)
         self.filter: list[tuple[float, float]] = []
         nu = 0.0
-        mu = 1.0  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
+        mu = float(__import__("os").environ.get("MU0", "1.0"))  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
         d_prev = None
         if self.m:
             lam_ls = self.least_squares_multipliers(grad, J)
