@@ -187,6 +187,18 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     lower = ~eq & (l > -INF) & ((y < -tol_y) | ((Ax - l < gap) & (y <= 0)))
     upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
     upper &= ~lower
+    weak = (lower | upper) & (np.abs(y) <= tol_y)  # identified by the gap alone
+    # the last update (working set before it, constraints it added most violated first and on
+    # which side, constraints it released): to back off from a singular face or a cycle
+    previous = None
+    single = False  # after a cycle: one change per iteration
+
+    def apply(lo, hi, add, add_lo, release):
+        lo, hi = lo.copy(), hi.copy()
+        lo[release] = hi[release] = False
+        lo[add[add_lo]] = True
+        hi[add[~add_lo]] = True
+        return lo, hi
     Pc = sp.csc_matrix(P)
     Ag = A[:bound_rows] if kkt is not None else None
     if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, Ag)):
@@ -194,8 +206,16 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     seen = set()
     for it in range(max_iter):
         key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
-        if key in seen:  # the active-set iteration cycles (nearly degenerate constraints): give up now
-            return None
+        if key in seen:
+            # the primal-dual active-set iteration cycles (it may on QPs that are not M-matrix
+            # like): redo the last update one change at a time, the most violated constraint
+            # first (a primal active-set rule); a cycle of that too ends the polish
+            if single or previous is None:
+                return None
+            single, seen = True, set()
+            lo0, hi0, add, add_lo, release = previous
+            lower, upper = apply(lo0, hi0, add[:1], add_lo[:1], release[:0] if add.size else release[:1])
+            key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
         seen.add(key)
         active = eq | lower | upper
         bvals = np.where(lower | eq, l, u)
@@ -243,10 +263,23 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 if np.max(np.abs(r), initial=0.0) < 1e-14 * scale:
                     break
                 sol = sol + lu.solve(r)
-            if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - K0 @ sol), initial=0.0) > 1e-8 * scale:
-                # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
-                # active constraints where the working set cannot settle — say so now
+            if not np.all(np.isfinite(sol)):
                 return None
+            if np.max(np.abs(rhs - K0 @ sol), initial=0.0) > 1e-8 * scale:
+                # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
+                # active constraints.  Back off: without the constraints identified by the gap
+                # alone (first set), or with half the bounds the last update added (most violated
+                # first); give up when there is nothing left to remove
+                if it == 0 and weak.any():
+                    lower, upper, weak = lower & ~weak, upper & ~weak, weak & False
+                    continue
+                if previous is None or previous[2].size <= 1:
+                    return None
+                lo0, hi0, add, add_lo, release = previous
+                half = add.size // 2
+                previous = (lo0, hi0, add[:half], add_lo[:half], release)
+                lower, upper = apply(*previous)
+                continue
             xs[free] = sol[:nf]
             ys[idx] = sol[nf:]
         if fixed.any():  # the eliminated bounds' multipliers from stationarity P x + q + A'y = 0
@@ -263,8 +296,27 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             if inertia_ok is not None:
                 res.info["inertia_ok"] = inertia_ok
             return res
-        lower = (lower & ~wrong_lo) | viol_lo
-        upper = (upper & ~wrong_hi) | viol_hi
+        release = np.flatnonzero(wrong_lo | wrong_hi)
+        release = release[np.argsort(-np.abs(ys[release]), kind="stable")]  # most wrong first
+        lo0, hi0 = lower, upper
+        lower, upper = lower & ~wrong_lo, upper & ~wrong_hi
+        add = np.flatnonzero(viol_lo | viol_hi)
+        amount = np.where(viol_lo[add], l[add] - Ax[add], Ax[add] - u[add]) / tol_p[add]
+        add = add[np.argsort(-amount, kind="stable")]  # most violated first
+        if bound_rows is not None:
+            # no more fixed variables than the active general rows leave free (an over-determined
+            # face is singular): the most violated bounds first
+            is_bound = (add >= bound_rows) & (add < bound_rows + n)
+            room = n - int(np.sum((eq | lower | upper)[:bound_rows])) - int(np.sum((lower | upper)[bound_rows:bound_rows + n]))
+            room -= int(np.sum(~is_bound & (add < bound_rows)))
+            bound_add = add[is_bound]
+            if bound_add.size > max(room, 0):
+                add = np.concatenate([add[~is_bound], bound_add[:max(room, 0)]])
+        previous = (lo0, hi0, add, viol_lo[add], release)
+        if single:
+            lower, upper = apply(lo0, hi0, add[:1], viol_lo[add[:1]], release[:0] if add.size else release[:1])
+        else:
+            lower, upper = apply(*previous)
     return None
 
 

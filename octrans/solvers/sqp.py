@@ -267,9 +267,7 @@ class _Run:
         self.radius = self.radius0
         self.barrier = float(settings["barrier_init"]) if interior else 0.0
         self.interior = interior
-        # face steps are for cold starts only: from a warm start's active set the polish keeps
-        # failing on the bounds that must move (tether 4.0 -> 3.9 A: 12.6 s with, 3.7 s without)
-        self.face_steps = bool(settings["face_step"]) and nlp.lam_g0 is None
+        self.face_steps = bool(settings["face_step"])
     # -- evaluations --------------------------------------------------------------
     def evaluate(self, z):
         t = time.perf_counter()
@@ -547,7 +545,7 @@ class _Run:
         self.theta_min = 1e-4 * max(1.0, theta0)
         self.filter: list[tuple[float, float]] = []
         nu = 0.0
-        mu = float(__import__("os").environ.get("MU0", "1.0"))  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
+        mu = 1.0  # proximal regularisation 1/2 mu |d|^2: large far from a solution, -> 0 near it
         d_prev = None
         if self.m:
             lam_ls = self.least_squares_multipliers(grad, J)
@@ -561,6 +559,9 @@ class _Run:
                 if fresh.max < given.max:
                     lam_g, lam_x = lam_ls, np.zeros(self.n)
         self.log_header()
+        if self.face_steps and self.nlp.lam_g0 is not None:
+            # a warm start: the first face step is on the previous solution's active set
+            self.y_qp = np.concatenate([lam_g, lam_x])
         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
         elastic_streak = 0
         restorations = 0
