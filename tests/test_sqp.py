@@ -492,3 +492,41 @@ def test_numeric_function_matches_casadi_on_sparse_outputs():
     out2 = nf(2 * zv)  # buffers are reused: the first result is a copy, not a view
     np.testing.assert_array_equal(nf.dense(1, out[1]), np.asarray(ref[1]).ravel())
     np.testing.assert_array_equal(nf.dense(1, out2[1]), [0, 0, 12.0, 0])
+
+
+def test_primal_active_set_follows_negative_curvature_to_the_other_bound():
+    """min -x1^2/2 - 1.5 x1 + x2^2/2 on the box [-1, 1]^2 from x = (-1, 0): the lower bound of
+    x1 has the wrong multiplier (0.5), the face without it has no minimiser (curvature -1), so the
+    step runs downhill to x1 = 1, the global minimiser, with multiplier 2.5 on that upper bound."""
+    P = sp.csc_matrix(np.diag([-1.0, 1.0]))
+    q = np.array([-1.5, 0.0])
+    A = sp.identity(2, format="csc")
+    l, u = np.full(2, -1.0), np.full(2, 1.0)
+    res = active_set_polish(P, q, A, l, u, np.array([-1.0, 0.0]), np.array([-1.0, 0.0]), bound_rows=0,
+                            primal_start=True)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [1.0, 0.0], atol=1e-14)
+    np.testing.assert_allclose(res.y, [2.5, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_primal_active_set_matches_the_convex_qp_solution(seed):
+    """On a strictly convex box-constrained QP the primal active-set method from the feasible
+    point 0 ends at the solution a dense solve of its KKT conditions confirms."""
+    import cvxpy as cp
+
+    rng = np.random.default_rng(seed)
+    n = 15
+    M = rng.normal(size=(n, n))
+    P = sp.csc_matrix(M @ M.T + 0.1 * np.eye(n))
+    q = 3.0 * rng.normal(size=n)
+    A = sp.identity(n, format="csc")
+    l, u = -np.ones(n), np.ones(n)
+    res = active_set_polish(P, q, A, l, u, np.zeros(n), np.zeros(n), bound_rows=0, primal_start=True, max_iter=60)
+    assert res is not None
+    x = cp.Variable(n)
+    cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [x >= l, x <= u]).solve(
+        solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    np.testing.assert_allclose(res.x, x.value, atol=1e-7)
+    assert res.residual < 1e-10
+    assert 0 < np.sum(np.abs(res.x) == 1.0) < n  # some bounds active, some not

@@ -166,7 +166,8 @@ class FaceKKT:
 
 
 def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
-                      bound_rows: int | None = None, kkt: FaceKKT | None = None) -> QPResult | None:
+                      bound_rows: int | None = None, kkt: FaceKKT | None = None,
+                      primal_start: bool = False) -> QPResult | None:
     """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc).
 
     ``bound_rows=r0`` says that rows ``r0 .. r0+n-1`` of ``A`` are the identity (the variable
@@ -176,6 +177,14 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     all the general rows) the systems are factorised by QDLDL on its fixed pattern and the
     result's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite
     (``reg`` is then the one of ``kkt``; this one applies to the SuperLU systems).
+
+    The working set is corrected by primal-dual active-set steps, with three safeguards: no more
+    fixed variables than the active general rows leave free (the most violated added first); a
+    singular face backs off (first without the constraints identified by the gap alone, then with
+    half the last additions); a cycle switches to the primal active-set method from the last
+    feasible point met, which on a face without a minimiser follows the negative curvature to
+    the first blocking constraint.  ``primal_start=True`` runs that method from the start (``x``
+    must then be feasible).
     """
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
@@ -191,7 +200,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     # the last update (working set before it, constraints it added most violated first and on
     # which side, constraints it released): to back off from a singular face or a cycle
     previous = None
-    single = False  # after a cycle: one change per iteration
+    # after a cycle: a primal active-set method (Nocedal & Wright 2006, Alg. 16.3) from the
+    # last feasible point the iteration met: ratio test to the first blocking constraint, one
+    # release (most wrong multiplier) at a time; it cannot cycle on a nondegenerate QP
+    primal, x_cur, feasible_seen = primal_start, (x.copy() if primal_start else None), None
 
     def apply(lo, hi, add, add_lo, release):
         lo, hi = lo.copy(), hi.copy()
@@ -204,17 +216,19 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, Ag)):
         kkt = None
     seen = set()
-    for it in range(max_iter):
+    it, budget = -1, max_iter
+    while it + 1 < budget:
+        it += 1
         key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
-        if key in seen:
-            # the primal-dual active-set iteration cycles (it may on QPs that are not M-matrix
-            # like): redo the last update one change at a time, the most violated constraint
-            # first (a primal active-set rule); a cycle of that too ends the polish
-            if single or previous is None:
+        if key in seen and not primal:
+            # the primal-dual active-set iteration cycles (it does on degenerate QPs, here bounds
+            # with multipliers ~1e-7 whose release moves the variable by O(1)): switch to the
+            # primal active-set method from the last feasible point, with as many iterations again
+            if feasible_seen is None:
                 return None
-            single, seen = True, set()
-            lo0, hi0, add, add_lo, release = previous
-            lower, upper = apply(lo0, hi0, add[:1], add_lo[:1], release[:0] if add.size else release[:1])
+            x_cur, lower, upper, release = feasible_seen
+            lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])
+            primal, budget = True, it + max_iter
             key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
         seen.add(key)
         active = eq | lower | upper
@@ -298,6 +312,43 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             return res
         release = np.flatnonzero(wrong_lo | wrong_hi)
         release = release[np.argsort(-np.abs(ys[release]), kind="stable")]  # most wrong first
+        if primal:
+            p = xs - x_cur
+            Pp = Pc @ p
+            curvature = float(p @ Pp)
+            moved = bool(np.any(p))
+            if moved and (inertia_ok is False or curvature <= 0):
+                # no minimiser on this face (its reduced Hessian is indefinite): xs is a saddle, so
+                # go downhill along the line through it, with negative curvature, to the first
+                # constraint that blocks (N&W 2006, Sec. 16.8: the nonconvex primal active-set step)
+                if float((Pc @ x_cur + q) @ p) > 0:
+                    p = -p
+                Ap, Axc = A @ p, A @ x_cur
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    r_lo = np.where(~active & (l > -INF) & (Ap < 0), (l - Axc) / Ap, np.inf)
+                    r_hi = np.where(~active & (u < INF) & (Ap > 0), (u - Axc) / Ap, np.inf)
+                j_lo, j_hi = int(np.argmin(r_lo)), int(np.argmin(r_hi))
+                step, j, at_lo = min((r_lo[j_lo], j_lo, True), (r_hi[j_hi], j_hi, False))
+                if not np.isfinite(step):
+                    return None
+                x_cur = x_cur + max(float(step), 0.0) * p
+                lower, upper = apply(lower, upper, np.array([j]), np.array([at_lo]), release[:0])
+                continue
+            blocked = np.flatnonzero(viol_lo | viol_hi)
+            if blocked.size:  # step to the first constraint that blocks, and add it
+                Ap, Axc = A @ p, A @ x_cur
+                to = np.where(viol_lo[blocked], l[blocked], u[blocked])
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    ratio = np.clip((to - Axc[blocked]) / Ap[blocked], 0.0, 1.0)
+                j = int(np.argmin(np.where(np.isfinite(ratio), ratio, 1.0)))
+                x_cur = x_cur + float(ratio[j]) * p
+                lower, upper = apply(lower, upper, blocked[j:j + 1], viol_lo[blocked[j:j + 1]], release[:0])
+            else:  # the face's minimiser is feasible: release the most wrong multiplier
+                x_cur = xs
+                lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])
+            continue
+        if not (viol_lo.any() or viol_hi.any()):
+            feasible_seen = (xs.copy(), lower, upper, release)
         lo0, hi0 = lower, upper
         lower, upper = lower & ~wrong_lo, upper & ~wrong_hi
         add = np.flatnonzero(viol_lo | viol_hi)
@@ -313,10 +364,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             if bound_add.size > max(room, 0):
                 add = np.concatenate([add[~is_bound], bound_add[:max(room, 0)]])
         previous = (lo0, hi0, add, viol_lo[add], release)
-        if single:
-            lower, upper = apply(lo0, hi0, add[:1], viol_lo[add[:1]], release[:0] if add.size else release[:1])
-        else:
-            lower, upper = apply(*previous)
+        lower, upper = apply(*previous)
     return None
 
 
