@@ -59,14 +59,19 @@ def test_tether_400(benchmark, case, solver):
 
 @pytest.mark.parametrize("solver", list(TETHER_SOLVERS))
 def test_tether_warm_resolve(benchmark, solver):
-    """Re-solve after the current bound changes 4.0 -> 3.9 A, warm-started from the 4.0 A solution."""
+    """Re-solve after the current bound changes 4.0 -> 3.9 A, warm-started from the 4.0 A solution,
+    with the cold solve of the 3.9 A problem in ``extra_info`` (``cold_over_warm``, same run)."""
     benchmark.group = "tether-warm-resolve"
     name, options = TETHER_SOLVERS[solver]
     base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=name, solver_options=options)
     problem = oc.problem("tether", current_max=3.9)
+    cold = oc.solve(problem, "hermite-simpson", nodes=400, solver=name, solver_options=options)
     sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
                              kwargs={"nodes": 400, "solver": name, "solver_options": options, "guess": base},
                              rounds=1, iterations=1)
+    benchmark.extra_info.update(cold_time=cold.stats["solve_time"], warm_time=sol.stats["solve_time"],
+                                cold_over_warm=cold.stats["solve_time"] / sol.stats["solve_time"],
+                                cold_iterations=cold.stats["iterations"], cold_objective=cold.objective)
     _record(benchmark, sol)
 
 
