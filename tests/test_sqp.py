@@ -140,9 +140,9 @@ def test_face_kkt_against_dense_solve_and_inertia(seed):
     q, b = rng.normal(size=n), rng.normal(size=m)
     fact = kkt.factor(fixed, active)
     assert fact is not None
-    U0, inertia_ok = fact
+    inertia_ok = kkt.inertia_ok()
     rhs = np.concatenate([np.where(fixed, xF, -q - Pd @ xF), np.where(active, b - Ag @ xF, 0.0)])
-    sol, res = kkt.solve(U0, rhs)
+    sol, res = kkt.solve(fact, rhs)
     f, W = ~fixed, active
     Pff, AWf = Pd[np.ix_(f, f)], Ag[np.ix_(W, f)]
     K = np.block([[Pff, AWf.T], [AWf, np.zeros((W.sum(), W.sum()))]])
@@ -181,7 +181,7 @@ def test_face_kkt_dual_regularisation_keeps_the_unpivoted_ldl_stable():
             assert kkt.load(P, Ag)
             fact = kkt.factor(np.zeros(n, dtype=bool), np.ones(m, dtype=bool))
             assert fact is not None
-            sol, res = kkt.solve(fact[0], rhs)
+            sol, res = kkt.solve(fact, rhs)
             if reg_dual == 1e-9:
                 assert res < 1e-9
                 np.testing.assert_allclose(sol, dense, atol=1e-7 * np.abs(dense).max())

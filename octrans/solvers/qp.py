@@ -112,7 +112,8 @@ class FaceKKT:
         return True
 
     def factor(self, fixed: np.ndarray, active: np.ndarray):
-        """Factorise the system of the working set; returns ``(U0, inertia ok)`` or None."""
+        """Factorise the (regularised) system of the working set; returns a handle for
+        :meth:`solve`, or None.  :meth:`inertia_ok` then reads the inertia off these factors."""
         import qdldl
 
         keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
@@ -121,33 +122,36 @@ class FaceKKT:
         data[self.pos_A] = np.where(active[self.A_row] & ~fixed[self.A_col], self.Av, 0.0)
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
-        U0 = sp.csc_matrix((data.copy(), self.indices, self.indptr), shape=(self.n + self.m,) * 2)
-        free = np.flatnonzero(~fixed)
-        data[self.pos_Pdiag[free]] += self.reg
-        data[self.pos_D[active]] = -self.reg_dual
-        U = sp.csc_matrix((data, self.indices, self.indptr), shape=U0.shape)
+        # the regularisation, and the diagonal that turns U into the exact K0 (see solve)
+        shift = np.concatenate([np.where(fixed, 0.0, self.reg), np.where(active, -self.reg_dual, 0.0)])
+        data[self.pos_Pdiag] += shift[:self.n]
+        data[self.pos_D] += shift[self.n:]
+        N = self.n + self.m
+        U = sp.csc_matrix((data, self.indices, self.indptr), shape=(N, N))
         try:
             if self.solver is None:
                 self.solver = qdldl.Solver(U, upper=True)
             else:
                 self.solver.update(U, upper=True)
-        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: see D below)
+        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: solve() sees it)
             self.solver = None
             return None
         self.factorisations += 1
-        D = self.solver.factors()[1]
-        if not np.all(D != 0) or not np.all(np.isfinite(D)):  # a failed numerical factorisation
-            return None
-        return U0, bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+        return U, np.concatenate([data[self.pos_Pdiag], data[self.pos_D]]) + shift
 
-    def solve(self, U0, rhs):
+    def inertia_ok(self) -> bool:
+        """Whether the last factorisation has the inertia ``(n, m, 0)`` (signs of ``D``)."""
+        D = self.solver.factors()[1]
+        return bool(np.all(np.isfinite(D)) and np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+
+    def solve(self, face, rhs):
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
         returns the iterate of least residual and that residual (max norm)."""
-        d0 = U0.diagonal()
-        UT = U0.T.tocsr()
+        U, w = face
+        UT = U.T  # CSR view, no copy
 
-        def K0(v):
-            return U0 @ v + UT @ v - d0 * v
+        def K0(v):  # U + U' - diag(U) is the regularised matrix; minus the regularisation
+            return U @ v + UT @ v - w * v
 
         sol = self.solver.solve(rhs)
         tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
@@ -246,18 +250,16 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             xs[fixed] = bvals[bound_rows:bound_rows + n][fixed]
         ys = np.zeros(m)
         Pxs = Pc @ xs
-        inertia_ok = None
         fact = kkt.factor(fixed, general[:bound_rows]) if kkt is not None else None
         if fact is not None:
-            U0, inertia_ok = fact
             rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
                                   np.where(general[:bound_rows], bvals[:bound_rows] - Ag @ xs, 0.0)])
-            sol, res = kkt.solve(U0, rhs)
+            sol, res = kkt.solve(fact, rhs)
             if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
                 xs[free] = sol[:n][free]
                 ys[:bound_rows] = sol[n:]
             else:  # LDL' without pivoting was unstable here: the pivoting LU below instead
-                fact = inertia_ok = None
+                fact = None
         if fact is None:
             Aw = A[idx]
             Pf = Pc[free][:, free] if fixed.any() else Pc
@@ -307,8 +309,8 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
             res = QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
                            residual=qp_residual(P, q, A, l, u, xs, ys))
-            if inertia_ok is not None:
-                res.info["inertia_ok"] = inertia_ok
+            if fact is not None:
+                res.info["inertia_ok"] = kkt.inertia_ok()
             return res
         release = np.flatnonzero(wrong_lo | wrong_hi)
         release = release[np.argsort(-np.abs(ys[release]), kind="stable")]  # most wrong first
@@ -317,7 +319,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             Pp = Pc @ p
             curvature = float(p @ Pp)
             moved = bool(np.any(p))
-            if moved and (inertia_ok is False or curvature <= 0):
+            if moved and ((fact is not None and not kkt.inertia_ok()) or curvature <= 0):
                 # no minimiser on this face (its reduced Hessian is indefinite): xs is a saddle, so
                 # go downhill along the line through it, with negative curvature, to the first
                 # constraint that blocks (N&W 2006, Sec. 16.8: the nonconvex primal active-set step)
