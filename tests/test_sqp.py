@@ -530,3 +530,40 @@ def test_primal_active_set_matches_the_convex_qp_solution(seed):
     np.testing.assert_allclose(res.x, x.value, atol=1e-7)
     assert res.residual < 1e-10
     assert 0 < np.sum(np.abs(res.x) == 1.0) < n  # some bounds active, some not
+
+
+def test_primal_active_set_keeps_the_ordinary_step_when_the_curvature_along_it_is_positive():
+    """P = diag(1, -1e-3, 1), q = (0, 0, -2) on [-10, 10]^3 from x3 at its lower bound (wrong
+    multiplier): releasing it, the step to the face's stationary point (0, 0, 2) has positive
+    curvature although the face's inertia is wrong (x2); the method takes that step and reports
+    the wrong inertia, instead of running past it along the line (the objective would rise)."""
+    P = sp.csc_matrix(np.diag([1.0, -1e-3, 1.0]))
+    q = np.array([0.0, 0.0, -2.0])
+    Ag = sp.csc_matrix((1, 3))  # no general rows: the FaceKKT path with only bounds
+    A = sp.vstack([Ag, sp.identity(3)], format="csc")
+    l = np.concatenate([[-INF], np.full(3, -10.0)])
+    u = np.concatenate([[INF], np.full(3, 10.0)])
+    kkt = FaceKKT(sp.identity(3, format="csc"), Ag)
+    res = active_set_polish(P, q, A, l, u, np.array([0.0, 0.0, -10.0]), np.array([0.0, 0.0, 0.0, -1.0]),
+                            bound_rows=1, kkt=kkt, primal_start=True)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [0.0, 0.0, 2.0], atol=1e-12)
+    assert res.info["inertia_ok"] is False
+
+
+def test_polish_counts_equal_bounds_as_fixed_variables():
+    """x1 fixed by equal bounds, x2 + x3 = 1, min 1/2|x|^2 - 3 x2 - 2 x3: on the row the minimiser
+    (x2, x3) = (1, 0) breaks both x2 <= 0.8 and x3 >= 0.1, but the row leaves one variable free
+    besides x1, so only the more violated bound is added: x = (0.5, 0.8, 0.2) with multiplier 0.4
+    on x2's bound (by hand), in two factorisations (an over-determined face would cost more)."""
+    P = sp.identity(3, format="csc")
+    q = np.array([0.0, -3.0, -2.0])
+    Ag = sp.csr_matrix(np.array([[0.0, 1.0, 1.0]]))
+    A = sp.vstack([Ag, sp.identity(3)], format="csc")
+    l = np.array([1.0, 0.5, -1.0, 0.1])
+    u = np.array([1.0, 0.5, 0.8, 1.0])
+    kkt = FaceKKT(P, Ag)
+    res = active_set_polish(P, q, A, l, u, np.full(3, 0.5), np.zeros(4), bound_rows=1, kkt=kkt)
+    assert res is not None and kkt.factorisations == 2
+    np.testing.assert_allclose(res.x, [0.5, 0.8, 0.2], atol=1e-12)
+    np.testing.assert_allclose(res.y[2], 0.4, atol=1e-12)

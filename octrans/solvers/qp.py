@@ -200,6 +200,9 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     lower = ~eq & (l > -INF) & ((y < -tol_y) | ((Ax - l < gap) & (y <= 0)))
     upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
     upper &= ~lower
+    if primal_start:  # the primal method starts on the constraints that are tight at x
+        lower &= Ax - l < gap
+        upper &= u - Ax < gap
     weak = (lower | upper) & (np.abs(y) <= tol_y)  # identified by the gap alone
     # the last update (working set before it, constraints it added most violated first and on
     # which side, constraints it released): to back off from a singular face or a cycle
@@ -284,8 +287,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             if np.max(np.abs(rhs - K0 @ sol), initial=0.0) > 1e-8 * scale:
                 # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
                 # active constraints.  Back off: without the constraints identified by the gap
-                # alone (first set), or with half the bounds the last update added (most violated
-                # first); give up when there is nothing left to remove
+                # alone (first set), or with the first half of the last update's additions
+                # (general rows, then bounds most violated first); give up when nothing is left
+                if primal:  # a dependent blocking constraint: no safe way back from here
+                    return None
                 if it == 0 and weak.any():
                     lower, upper, weak = lower & ~weak, upper & ~weak, weak & False
                     continue
@@ -319,10 +324,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             Pp = Pc @ p
             curvature = float(p @ Pp)
             moved = bool(np.any(p))
-            if moved and ((fact is not None and not kkt.inertia_ok()) or curvature <= 0):
-                # no minimiser on this face (its reduced Hessian is indefinite): xs is a saddle, so
-                # go downhill along the line through it, with negative curvature, to the first
-                # constraint that blocks (N&W 2006, Sec. 16.8: the nonconvex primal active-set step)
+            if moved and curvature <= 0:
+                # negative curvature on the way to the face's stationary point: xs is a saddle,
+                # so go downhill along that line to the first constraint that blocks (N&W 2006,
+                # Sec. 16.8: the nonconvex primal active-set step)
                 if float((Pc @ x_cur + q) @ p) > 0:
                     p = -p
                 Ap, Axc = A @ p, A @ x_cur
@@ -360,7 +365,8 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             # no more fixed variables than the active general rows leave free (an over-determined
             # face is singular): the most violated bounds first
             is_bound = (add >= bound_rows) & (add < bound_rows + n)
-            room = n - int(np.sum((eq | lower | upper)[:bound_rows])) - int(np.sum((lower | upper)[bound_rows:bound_rows + n]))
+            room = n - int(np.sum((eq | lower | upper)[:bound_rows])) \
+                - int(np.sum((eq | lower | upper)[bound_rows:bound_rows + n]))  # variables fixed already
             room -= int(np.sum(~is_bound & (add < bound_rows)))
             bound_add = add[is_bound]
             if bound_add.size > max(room, 0):

@@ -27,8 +27,8 @@ Three parts that make it follow IPOPT's path on bang-bang (LP-like) problems, on
    KKT matrix has the right inertia (reduced Hessian positive definite, read off QDLDL's ``D``:
    :class:`.qp.FaceKKT`); the next iteration first tries the face step on the previous active set
    without OSQP.  On the tether the shift that OSQP's ``P`` needs would otherwise make the
-   iteration crawl.  Cold starts only: from a warm start's active set the polish keeps failing
-   on the bounds that must move.
+   iteration crawl.  Warm starts too: the first face step is then on the previous solution's
+   active set (tether 4.0 -> 3.9 A: 11 iterations against 39 cold).
 7. ``interior_start``: the first iterations minimise the log-barrier problem of the variable
    bounds, with the primal-dual barrier Hessian, bound multipliers and fraction-to-boundary rule
    of Wächter & Biegler (Math. Program. 106, 2006, Eqs. 7, 12-16) and the barrier parameter
@@ -560,7 +560,8 @@ class _Run:
                     lam_g, lam_x = lam_ls, np.zeros(self.n)
         self.log_header()
         if self.face_steps and self.nlp.lam_g0 is not None:
-            # a warm start: the first face step is on the previous solution's active set
+            # a warm start: the first face step is on the active set of the multipliers kept
+            # above (the previous solution's, unless the least-squares estimate fits better)
             self.y_qp = np.concatenate([lam_g, lam_x])
         kkt = kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
         elastic_streak = 0
