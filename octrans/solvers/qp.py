@@ -113,7 +113,7 @@ class FaceKKT:
 
     def factor(self, fixed: np.ndarray, active: np.ndarray):
         """Factorise the (regularised) system of the working set; returns a handle for
-        :meth:`solve`, or None.  :meth:`inertia_ok` then reads the inertia off these factors."""
+        :meth:`solve`, or None.  :meth:`inertia_ok` then tells the inertia of these factors."""
         import qdldl
 
         keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
@@ -122,36 +122,39 @@ class FaceKKT:
         data[self.pos_A] = np.where(active[self.A_row] & ~fixed[self.A_col], self.Av, 0.0)
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
-        # the regularisation, and the diagonal that turns U into the exact K0 (see solve)
-        shift = np.concatenate([np.where(fixed, 0.0, self.reg), np.where(active, -self.reg_dual, 0.0)])
-        data[self.pos_Pdiag] += shift[:self.n]
-        data[self.pos_D] += shift[self.n:]
         N = self.n + self.m
+        U0 = sp.csc_matrix((data.copy(), self.indices, self.indptr), shape=(N, N))  # exact K0's upper part
+        free = np.flatnonzero(~fixed)
+        data[self.pos_Pdiag[free]] += self.reg
+        data[self.pos_D[active]] = -self.reg_dual
         U = sp.csc_matrix((data, self.indices, self.indptr), shape=(N, N))
         try:
             if self.solver is None:
                 self.solver = qdldl.Solver(U, upper=True)
             else:
                 self.solver.update(U, upper=True)
-        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: solve() sees it)
+        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: see D below)
             self.solver = None
             return None
         self.factorisations += 1
-        return U, np.concatenate([data[self.pos_Pdiag], data[self.pos_D]]) + shift
+        D = self.solver.factors()[1]
+        if not np.all(D != 0) or not np.all(np.isfinite(D)):  # a failed numerical factorisation
+            return None
+        self._inertia_ok = bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+        return U0
 
     def inertia_ok(self) -> bool:
         """Whether the last factorisation has the inertia ``(n, m, 0)`` (signs of ``D``)."""
-        D = self.solver.factors()[1]
-        return bool(np.all(np.isfinite(D)) and np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+        return self._inertia_ok
 
     def solve(self, face, rhs):
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
         returns the iterate of least residual and that residual (max norm)."""
-        U, w = face
-        UT = U.T  # CSR view, no copy
+        U0 = face
+        UT, d0 = U0.T, U0.diagonal()  # the transpose a CSR view, no copy
 
-        def K0(v):  # U + U' - diag(U) is the regularised matrix; minus the regularisation
-            return U @ v + UT @ v - w * v
+        def K0(v):
+            return U0 @ v + UT @ v - d0 * v
 
         sol = self.solver.solve(rhs)
         tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
