@@ -113,7 +113,7 @@ class FaceKKT:
 
     def factor(self, fixed: np.ndarray, active: np.ndarray):
         """Factorise the (regularised) system of the working set; returns a handle for
-        :meth:`solve`, or None.  :meth:`inertia_ok` then tells the inertia of these factors."""
+        :meth:`solve`, or None.  :meth:`inertia_ok` then reads the inertia of these factors."""
         import qdldl
 
         keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
@@ -133,19 +133,20 @@ class FaceKKT:
                 self.solver = qdldl.Solver(U, upper=True)
             else:
                 self.solver.update(U, upper=True)
-        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: see D below)
-            self.solver = None
+        except RuntimeError:  # a zero pivot (Solver() raises; update() does not: its solution then
+            self.solver = None  # fails the residual test of solve(), and inertia_ok() says False)
             return None
         self.factorisations += 1
-        D = self.solver.factors()[1]
-        if not np.all(D != 0) or not np.all(np.isfinite(D)):  # a failed numerical factorisation
-            return None
-        self._inertia_ok = bool(np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+        self._inertia = None
         return U0
 
     def inertia_ok(self) -> bool:
-        """Whether the last factorisation has the inertia ``(n, m, 0)`` (signs of ``D``)."""
-        return self._inertia_ok
+        """Whether the last factorisation has the inertia ``(n, m, 0)`` (signs of ``D``), read
+        from QDLDL's factors when first asked (most factorisations are never asked)."""
+        if self._inertia is None:
+            D = self.solver.factors()[1]
+            self._inertia = bool(np.all(np.isfinite(D)) and np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
+        return self._inertia
 
     def solve(self, face, rhs):
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
