@@ -6,7 +6,9 @@
 - :func:`active_set_polish`: our own polish — identify the active set from the multipliers
   and constraint values, solve the equality-constrained KKT system with a sparse direct
   factorisation and iterative refinement, then correct the working set by primal-dual
-  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold;
+  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold, with
+  safeguards for degenerate faces and a primal active-set method (Nocedal & Wright 2006,
+  Alg. 16.3, and Sec. 16.8 for faces without a minimiser) where they cycle;
 - :class:`FaceKKT`: the polish's KKT systems on one fixed pattern, factorised by QDLDL (one
   symbolic analysis per SQP solve, the inertia from ``D``), SuperLU where that is unstable.
 
