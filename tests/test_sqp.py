@@ -30,7 +30,8 @@ HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
 
 @pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"hessian": "partitioned-bfgs"},
                                      {"qp_solver": "cvxpy"}, SQP.PLAIN, {"interior_start": False},
-                                     {"fallback": False}, {"face_step": False, "fallback": False}])
+                                     {"fallback": False}, {"face_step": False, "fallback": False},
+                                     {"polish": False}])
 def test_hs071(options):
     """HS071 from its standard start: the defaults fall back to the plain SQP (the interior start
     needs a restoration there); with fallback=False the interior start goes through it."""
@@ -42,6 +43,8 @@ def test_hs071(options):
     np.testing.assert_allclose(res.z, HS071_X, rtol=1e-6)
     # active bound x1 >= 1: negative multiplier (CasADi's sign); product constraint active at lower bound
     assert res.lam_x[0] < 0 and res.lam_g[0] < 0
+    if options.get("polish") is False:  # OSQP alone: the option really switches our polish off
+        assert res.stats["polish_attempts"] == 0
 
 
 def test_convexify_block_diagonal_eigenvalues():

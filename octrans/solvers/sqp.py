@@ -252,7 +252,7 @@ class _Run:
         self.skip_direct = False
         self.barrier_dropped_at = -2
         self.alpha_max = 1.0  # the line search's first trial (below 1 by the fraction to the boundary)
-        self.y_qp = None  # the last accepted QP's multipliers (its active set seeds the next face step)
+        self.y_qp = None  # the last QP's multipliers (its active set seeds the next face step)
         self.nu_elastic = 100.0
         self.elastic_mode = False
         self.blo = np.flatnonzero((self.lbz > -INF) & (self.lbz < self.ubz))
@@ -383,7 +383,7 @@ class _Run:
         fails — the inexact-SQP economy that makes first-order QP solvers usable here."""
         backend = backend or self.backend
         t = time.perf_counter()
-        polish = self.s["polish"] if polish is None else polish
+        polish = self.s["polish"] and (True if polish is None else polish)  # polish=False in the options wins
         if not self.s["polish"]:
             tol = eps
         else:  # the polish finishes the QP; a proposal for a face step needs even less (PROPOSAL_TOL)
