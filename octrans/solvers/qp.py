@@ -159,20 +159,28 @@ class FaceKKT:
         def K0(v):
             return U0 @ v + UT @ v - d0 * v
 
-        sol = self.solver.solve(rhs)
-        tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+        return refine(self.solver.solve, K0, rhs, steps=5)
+
+
+def refine(solve, K0, rhs: np.ndarray, steps: int):
+    """``solve(rhs)`` (regularised factors) improved by up to ``steps`` steps of iterative
+    refinement against the exact matrix (``K0(v)`` its product); the iterate of least residual
+    and that residual (max norm).  It stops at 1e-14 relative or when the residual stops
+    decreasing (a singular ``K0``)."""
+    sol = solve(rhs)
+    tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+    r = rhs - K0(sol)
+    best, best_res = sol, float(np.max(np.abs(r), initial=0.0))
+    for _ in range(steps):
+        if not np.all(np.isfinite(sol)) or best_res < tol:
+            break
+        sol = sol + solve(r)
         r = rhs - K0(sol)
-        best, best_res = sol, float(np.max(np.abs(r), initial=0.0))
-        for _ in range(5):
-            if not np.all(np.isfinite(sol)) or best_res < tol:
-                break
-            sol = sol + self.solver.solve(r)
-            r = rhs - K0(sol)
-            res = float(np.max(np.abs(r), initial=0.0))
-            if not res < best_res:  # the refinement stalls or diverges (a singular K0)
-                break
-            best, best_res = sol, res
-        return best, best_res
+        res = float(np.max(np.abs(r), initial=0.0))
+        if not res < best_res:
+            break
+        best, best_res = sol, res
+    return best, best_res
 
 
 def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
@@ -217,6 +225,17 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     # last feasible point the iteration met: ratio test to the first blocking constraint, one
     # release (most wrong multiplier) at a time; it cannot cycle on a nondegenerate QP
     primal, x_cur, feasible_seen = primal_start, (x.copy() if primal_start else None), None
+
+    def first_blocking(x_from, p, rows):
+        """``(step >= 0, row, at its lower bound)`` of the first of ``rows`` that ``x_from + step p``
+        reaches (the ratio test); ``step`` is inf when none of them is in the way."""
+        Ap, Axf = A @ p, A @ x_from
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r_lo = np.where(rows & (l > -INF) & (Ap < 0), (l - Axf) / Ap, np.inf)
+            r_hi = np.where(rows & (u < INF) & (Ap > 0), (u - Axf) / Ap, np.inf)
+        j_lo, j_hi = int(np.argmin(r_lo)), int(np.argmin(r_hi))
+        step, j, at_lo = min((r_lo[j_lo], j_lo, True), (r_hi[j_hi], j_hi, False))
+        return max(float(step), 0.0), j, at_lo
 
     def apply(lo, hi, add, add_lo, release):
         lo, hi = lo.copy(), hi.copy()
@@ -281,16 +300,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 lu = splu(K)
             except RuntimeError:
                 return None
-            sol = lu.solve(rhs)
-            scale = max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
-            for _ in range(3):  # iterative refinement against the unregularised system
-                r = rhs - K0 @ sol
-                if np.max(np.abs(r), initial=0.0) < 1e-14 * scale:
-                    break
-                sol = sol + lu.solve(r)
+            sol, res = refine(lu.solve, lambda v: K0 @ v, rhs, steps=3)
             if not np.all(np.isfinite(sol)):
                 return None
-            if np.max(np.abs(rhs - K0 @ sol), initial=0.0) > 1e-8 * scale:
+            if res > 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
                 # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
                 # active constraints.  Back off: without the constraints identified by the gap
                 # alone (first set), or with the first half of the last update's additions
@@ -298,7 +311,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 if primal:  # a dependent blocking constraint: no safe way back from here
                     return None
                 if it == 0 and weak.any():
-                    lower, upper, weak = lower & ~weak, upper & ~weak, weak & False
+                    lower, upper, weak = lower & ~weak, upper & ~weak, np.zeros_like(weak)
                     continue
                 if previous is None or previous[2].size <= 1:
                     return None
@@ -336,26 +349,16 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 # Sec. 16.8: the nonconvex primal active-set step)
                 if float((Pc @ x_cur + q) @ p) > 0:
                     p = -p
-                Ap, Axc = A @ p, A @ x_cur
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    r_lo = np.where(~active & (l > -INF) & (Ap < 0), (l - Axc) / Ap, np.inf)
-                    r_hi = np.where(~active & (u < INF) & (Ap > 0), (u - Axc) / Ap, np.inf)
-                j_lo, j_hi = int(np.argmin(r_lo)), int(np.argmin(r_hi))
-                step, j, at_lo = min((r_lo[j_lo], j_lo, True), (r_hi[j_hi], j_hi, False))
+                step, j, at_lo = first_blocking(x_cur, p, ~active)
                 if not np.isfinite(step):
                     return None
-                x_cur = x_cur + max(float(step), 0.0) * p
+                x_cur = x_cur + step * p
                 lower, upper = apply(lower, upper, np.array([j]), np.array([at_lo]), release[:0])
                 continue
-            blocked = np.flatnonzero(viol_lo | viol_hi)
-            if blocked.size:  # step to the first constraint that blocks, and add it
-                Ap, Axc = A @ p, A @ x_cur
-                to = np.where(viol_lo[blocked], l[blocked], u[blocked])
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    ratio = np.clip((to - Axc[blocked]) / Ap[blocked], 0.0, 1.0)
-                j = int(np.argmin(np.where(np.isfinite(ratio), ratio, 1.0)))
-                x_cur = x_cur + float(ratio[j]) * p
-                lower, upper = apply(lower, upper, blocked[j:j + 1], viol_lo[blocked[j:j + 1]], release[:0])
+            if viol_lo.any() or viol_hi.any():  # step to the first constraint that blocks, and add it
+                step, j, at_lo = first_blocking(x_cur, p, viol_lo | viol_hi)
+                x_cur = x_cur + min(step, 1.0) * p
+                lower, upper = apply(lower, upper, np.array([j]), np.array([at_lo]), release[:0])
             else:  # the face's minimiser is feasible: release the most wrong multiplier
                 x_cur = xs
                 lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])

@@ -264,7 +264,7 @@ class _Run:
         interior = with_interior and nlp.lam_g0 is None
         # box trust region on the (scaled, so O(1)) step: grown after full steps at its edge, shrunk
         # after failed line searches; 0.5 by default with the interior start (warm starts too:
-        # tether 4.0 -> 3.9 A, 44 iterations against 62 with 1e3)
+        # tether 4.0 -> 3.9 A, 11 iterations against 17 with 1e3)
         radius = settings["trust_radius"]
         self.radius0 = float(radius) if radius is not None else (0.5 if with_interior else 1e3)
         self.radius = self.radius0
