@@ -300,7 +300,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 lu = splu(K)
             except RuntimeError:
                 return None
-            sol, res = refine(lu.solve, lambda v: K0 @ v, rhs, steps=3)
+            sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
             if not np.all(np.isfinite(sol)):
                 return None
             if res > 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
