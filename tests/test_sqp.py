@@ -208,6 +208,31 @@ def test_polish_gives_up_on_a_singular_face():
     assert res is None and kkt.factorisations == 1
 
 
+def test_polish_backs_off_a_singular_face_without_the_lu(monkeypatch):
+    """x0 + x1 = 1 with x0 <= 0.4 and x1 >= 0.7 both violated at the face minimiser (0.5, 0.5):
+    fixing both is inconsistent (the start (0.2, 0.8, 0) is inside both).  QDLDL's refinement leaves a residual of the size of the rhs,
+    which is taken as a singular face (no SuperLU), and the back-off keeps the more violated
+    bound: x = (0.3, 0.7, 0), multiplier -0.4 on x1's lower bound (by hand), in three
+    factorisations."""
+    from octrans.solvers import qp
+
+    def no_lu(*_):
+        raise AssertionError("SuperLU called on a face QDLDL showed to be singular")
+
+    monkeypatch.setattr(qp, "splu", no_lu)
+    P = sp.identity(3, format="csc")
+    q = np.array([-0.5, -0.5, 0.0])
+    Ag = sp.csr_matrix(np.array([[1.0, 1.0, 0.0]]))
+    A = sp.vstack([Ag, sp.identity(3)], format="csc")
+    l = np.array([1.0, -1.0, 0.7, -1.0])
+    u = np.array([1.0, 0.4, 1.0, 1.0])
+    kkt = FaceKKT(P, Ag)
+    res = active_set_polish(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt)
+    assert res is not None and kkt.factorisations == 3
+    np.testing.assert_allclose(res.x, [0.3, 0.7, 0.0], atol=1e-12)
+    np.testing.assert_allclose(res.y, [0.2, 0.0, -0.4, 0.0], atol=1e-12)
+
+
 def test_elastic_qp_on_inconsistent_linearisation():
     """z1 = 1 and z1 = 2 linearised: the elastic QP splits the difference, total slack 1."""
     z = ca.MX.sym("z", 2)

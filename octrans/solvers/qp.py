@@ -104,6 +104,9 @@ class FaceKKT:
         self.solver = None
         self.factorisations = 0
 
+    # a refined residual above this (relative to the rhs) is a singular face, not an unstable LDL'
+    SINGULAR = 1e-2
+
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
         try:
@@ -279,35 +282,44 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         ys = np.zeros(m)
         Pxs = Pc @ xs
         fact = kkt.factor(fixed, general[:bound_rows]) if kkt is not None else None
+        singular = False
         if fact is not None:
             rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
                                   np.where(general[:bound_rows], bvals[:bound_rows] - Ag @ xs, 0.0)])
             sol, res = kkt.solve(fact, rhs)
-            if np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
+            scale_rhs = max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+            if np.all(np.isfinite(sol)) and res <= 1e-8 * scale_rhs:
                 xs[free] = sol[:n][free]
                 ys[:bound_rows] = sol[n:]
-            else:  # LDL' without pivoting was unstable here: the pivoting LU below instead
+            else:  # LDL' without pivoting was unstable here (the pivoting LU below instead), or
+                # the face is singular: a residual the refinement left at the size of the rhs
+                # is inconsistency, not instability (on the librating tether the LU then always
+                # confirmed it, at 30 ms a time)
+                singular = np.all(np.isfinite(sol)) and res > kkt.SINGULAR * scale_rhs
                 fact = None
         if fact is None:
-            Aw = A[idx]
-            Pf = Pc[free][:, free] if fixed.any() else Pc
-            Awf = Aw[:, free] if fixed.any() else Aw
             nf = free.size
-            K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
-            K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
-            rhs = np.concatenate([-q[free] - Pxs[free], bvals[idx] - Aw @ xs])
-            try:
-                lu = splu(K)
-            except RuntimeError:
-                return None
-            sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
-            if not np.all(np.isfinite(sol)):
-                return None
-            if res > 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0))):
-                # even the pivoting LU leaves a residual: a (numerically) singular face, dependent
-                # active constraints.  Back off: without the constraints identified by the gap
-                # alone (first set), or with the first half of the last update's additions
-                # (general rows, then bounds most violated first); give up when nothing is left
+            if not singular:
+                Aw = A[idx]
+                Pf = Pc[free][:, free] if fixed.any() else Pc
+                Awf = Aw[:, free] if fixed.any() else Aw
+                K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
+                K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
+                rhs = np.concatenate([-q[free] - Pxs[free], bvals[idx] - Aw @ xs])
+                try:
+                    lu = splu(K)
+                except RuntimeError:
+                    return None
+                sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
+                if not np.all(np.isfinite(sol)):
+                    return None
+                singular = res > 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+            if singular:
+                # a residual even the pivoting LU leaves (or QDLDL's, see above): a (numerically)
+                # singular face, dependent active constraints.  Back off: without the constraints
+                # identified by the gap alone (first set), or with the first half of the last
+                # update's additions (general rows, then bounds most violated first); give up
+                # when nothing is left
                 if primal:  # a dependent blocking constraint: no safe way back from here
                     return None
                 if it == 0 and weak.any():
