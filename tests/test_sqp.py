@@ -231,6 +231,11 @@ def test_polish_backs_off_a_singular_face_without_the_lu(monkeypatch):
     assert res is not None and kkt.factorisations == 3
     np.testing.assert_allclose(res.x, [0.3, 0.7, 0.0], atol=1e-12)
     np.testing.assert_allclose(res.y, [0.2, 0.0, -0.4, 0.0], atol=1e-12)
+    # max_singular=1 (a face step's cheap way out) gives up at that singular face instead
+    kkt = FaceKKT(P, Ag)
+    res = active_set_polish(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt,
+                            max_singular=1)
+    assert res is None and kkt.factorisations == 2
 
 
 def test_elastic_qp_on_inconsistent_linearisation():

@@ -188,7 +188,7 @@ def refine(solve, K0, rhs: np.ndarray, steps: int):
 
 def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
                       bound_rows: int | None = None, kkt: FaceKKT | None = None,
-                      primal_start: bool = False) -> QPResult | None:
+                      primal_start: bool = False, max_singular: int | None = None) -> QPResult | None:
     """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc).
 
     ``bound_rows=r0`` says that rows ``r0 .. r0+n-1`` of ``A`` are the identity (the variable
@@ -205,7 +205,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     half the last additions); a cycle switches to the primal active-set method from the last
     feasible point met, which on a face without a minimiser follows the negative curvature to
     the first blocking constraint.  ``primal_start=True`` runs that method from the start (``x``
-    must then be feasible).
+    must then be feasible).  ``max_singular``: give up (None) at that many singular faces.
     """
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
@@ -251,6 +251,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, Ag)):
         kkt = None
     seen = set()
+    singular_faces = 0
     it, budget = -1, max_iter
     while it + 1 < budget:
         it += 1
@@ -320,7 +321,9 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 # identified by the gap alone (first set), or with the first half of the last
                 # update's additions (general rows, then bounds most violated first); give up
                 # when nothing is left
-                if primal:  # a dependent blocking constraint: no safe way back from here
+                # (in primal mode a dependent blocking constraint: no safe way back from there)
+                singular_faces += 1
+                if primal or singular_faces == max_singular:
                     return None
                 if it == 0 and weak.any():
                     lower, upper, weak = lower & ~weak, upper & ~weak, np.zeros_like(weak)

@@ -205,6 +205,9 @@ class _Run:
     # OSQP's tolerance when it only proposes the active set of a face step: 1e-2 instead of 1e-3
     # gives the same tether iterates with 45-60 % fewer OSQP iterations (librating cases)
     PROPOSAL_TOL = 1e-2
+    # a face step gives up at its second singular face: on the four tether cases no face step
+    # that met two succeeded (each then cost its whole budget of 10 factorisations)
+    FACE_MAX_SINGULAR = 2
 
     def __init__(self, nlp: NLP, settings: dict):
         self.nlp, self.s = nlp, settings
@@ -462,7 +465,8 @@ class _Run:
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye
-                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m, kkt=self.face_kkt)
+                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m, kkt=self.face_kkt,
+                                        max_singular=self.FACE_MAX_SINGULAR)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
                     self.stats["face_step_failures"] += 1
                     return None
