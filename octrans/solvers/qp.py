@@ -100,7 +100,11 @@ class FaceKKT:
         self.pos_A = K.positions(ac, n + ar)
         self.pos_D = K.positions(n + np.arange(m), n + np.arange(m))
         self.pos_Pdiag = K.positions(np.arange(n), np.arange(n))
-        self.P_row, self.P_col, self.A_row, self.A_col = pr, pc, ar, ac
+        self.pos_diag = K.positions(np.arange(N), np.arange(N))
+        # the entries each variable (a P row or column, an A_g column) and each general row touch:
+        # a working set zeroes only those (most of K is the same for every working set)
+        self.var_entries = _Incidence(np.concatenate([pr, pc, ac]), np.concatenate([self.pos_P, self.pos_P, self.pos_A]), n)
+        self.row_entries = _Incidence(ar, self.pos_A, m)
         self.solver = None
         self.factorisations = 0
 
@@ -110,10 +114,13 @@ class FaceKKT:
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
         try:
-            self.Pv = self.P_fixed.values(sp.triu(P, format="csc"))
-            self.Av = self.A_fixed.values(A_g)
+            Pv = self.P_fixed.values(sp.triu(P, format="csc"))
+            Av = self.A_fixed.values(A_g)
         except ValueError:
             return False
+        self.values = np.zeros(self.indices.size)  # K with every variable free and every row active
+        self.values[self.pos_P] = Pv
+        self.values[self.pos_A] = Av
         return True
 
     def factor(self, fixed: np.ndarray, active: np.ndarray):
@@ -121,10 +128,9 @@ class FaceKKT:
         :meth:`solve`, or None.  :meth:`inertia_ok` then reads the inertia of these factors."""
         import qdldl
 
-        keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
-        data = np.zeros(self.indices.size)
-        data[self.pos_P] = np.where(keepP, self.Pv, 0.0)
-        data[self.pos_A] = np.where(active[self.A_row] & ~fixed[self.A_col], self.Av, 0.0)
+        data = self.values.copy()
+        data[self.var_entries.of(np.flatnonzero(fixed))] = 0.0
+        data[self.row_entries.of(np.flatnonzero(~active))] = 0.0
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
         N = self.n + self.m
@@ -157,12 +163,28 @@ class FaceKKT:
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
         returns the iterate of least residual and that residual (max norm)."""
         U0 = face
-        UT, d0 = U0.T, U0.diagonal()  # the transpose a CSR view, no copy
+        UT, d0 = U0.T, U0.data[self.pos_diag]  # the transpose a CSR view, no copy
 
         def K0(v):
             return U0 @ v + UT @ v - d0 * v
 
         return refine(self.solver.solve, K0, rhs, steps=5)
+
+
+class _Incidence:
+    """For each of ``count`` owners, the entries it touches (``owners[i]`` touches ``entries[i]``)."""
+
+    def __init__(self, owners: np.ndarray, entries: np.ndarray, count: int):
+        order = np.argsort(owners, kind="stable")
+        self.entries = entries[order]
+        self.ptr = np.searchsorted(owners[order], np.arange(count + 1))
+
+    def of(self, which: np.ndarray) -> np.ndarray:
+        """The entries touched by the owners ``which`` (with repeats)."""
+        starts = self.ptr[which]
+        lengths = self.ptr[which + 1] - starts
+        offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+        return self.entries[offsets + np.arange(int(lengths.sum()))]
 
 
 def refine(solve, K0, rhs: np.ndarray, steps: int):
