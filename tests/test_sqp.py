@@ -584,6 +584,26 @@ def test_primal_active_set_keeps_the_ordinary_step_when_the_curvature_along_it_i
     assert res.info["inertia_ok"] is False
 
 
+def test_primal_active_set_pivots_where_the_released_face_has_no_curvature():
+    """min -x1 - x2/2 + x2^2/2 on [0, 1]^2 from the corner (0, 0), both lower bounds in the working
+    set with wrong multipliers (1 and 0.5).  Releasing x1 leaves a face on which x1 has no
+    curvature (an LP-like control): its KKT matrix is singular, so instead of solving it the
+    method moves along the release direction to the first constraint in the way, x1's upper bound
+    (a pivot); then x2's release has curvature 1 and stops at its minimiser 0.5.  Solution
+    (1, 0.5) with multiplier 1 on x1's upper bound (by hand), in three factorisations."""
+    P = sp.csc_matrix(np.diag([0.0, 1.0]))
+    q = np.array([-1.0, -0.5])
+    Ag = sp.csc_matrix((1, 2))  # no general rows: the FaceKKT path with only bounds
+    A = sp.vstack([Ag, sp.identity(2)], format="csc")
+    l = np.array([-INF, 0.0, 0.0])
+    u = np.array([INF, 1.0, 1.0])
+    kkt = FaceKKT(sp.identity(2, format="csc"), Ag)
+    res = active_set_polish(P, q, A, l, u, np.zeros(2), np.zeros(3), bound_rows=1, kkt=kkt, primal_start=True)
+    assert res is not None and kkt.factorisations == 3
+    np.testing.assert_allclose(res.x, [1.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(res.y, [0.0, 1.0, 0.0], atol=1e-12)
+
+
 def test_polish_counts_equal_bounds_as_fixed_variables():
     """x1 fixed by equal bounds, x2 + x3 = 1, min 1/2|x|^2 - 3 x2 - 2 x3: on the row the minimiser
     (x2, x3) = (1, 0) breaks both x2 <= 0.8 and x3 >= 0.1, but the row leaves one variable free

@@ -85,16 +85,19 @@ def test_sqp_reaches_the_tightly_converged_ipopt_optimum():
     assert delta_a_km(p, sq) == pytest.approx(-237.7, abs=0.3)
 
 
-def test_sqp_warm_re_solve_after_a_bound_change():
-    """Current bound 4.0 -> 3.9 A, 400 nodes, warm-started from the 4.0 A solution: the SQP starts
-    on the old switching structure and needs a fraction of a cold solve's 39 iterations (11
-    measured); it ends on an optimum within 1e-6 of IPOPT's at tol = 1e-12 (1.031959725779,
-    measured once: the warm start lands 4e-7 below it, IPOPT's default tol 1e-6 below)."""
+@pytest.mark.parametrize("current, optimum", [(3.9, 1.031959725779), (4.1, 1.033529437653)])
+def test_sqp_warm_re_solve_after_a_bound_change(current, optimum):
+    """Current bound 4.0 -> 3.9 A and 4.0 -> 4.1 A, 400 nodes, warm-started from the 4.0 A
+    solution: the SQP starts on the old switching structure and needs a fraction of a cold
+    solve's 34-39 iterations (9 and 10 measured; 4.1 A took 225 before the primal active-set
+    face steps); it ends within 1e-6 of IPOPT's optimum at tol = 1e-12 (measured once: the warm
+    starts land 1.1e-7 and 3e-10 below it), with a KKT residual below IPOPT's at its default tol
+    (2.5e-9 at 3.9 A)."""
     base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver="sqp")
-    p = oc.problem("tether", current_max=3.9)
+    p = oc.problem("tether", current_max=current)
     warm = oc.solve(p, "hermite-simpson", nodes=400, solver="sqp", guess=base)
     assert base.success and warm.success
     assert warm.stats["iterations"] <= 15
-    assert warm.objective == pytest.approx(1.031959725779, rel=1e-6)
-    assert warm.kkt_residuals().max < 1e-10
+    assert warm.objective == pytest.approx(optimum, rel=1e-6)
+    assert warm.kkt_residuals().max < 1e-9
     assert "fallback" not in warm.stats

@@ -208,6 +208,8 @@ class _Run:
     # a face step gives up at its second singular face: on the four tether cases no face step
     # that met two succeeded (each then cost its whole budget of 10 factorisations)
     FACE_MAX_SINGULAR = 2
+    # working-set changes the primal active-set face step may make (one per factorisation)
+    PRIMAL_BUDGET = 15
 
     def __init__(self, nlp: NLP, settings: dict):
         self.nlp, self.s = nlp, settings
@@ -443,7 +445,7 @@ class _Run:
                         (res.x[act] >= uz[act] - 1e-12 * (1 + abs(uz[act])))
             res.y[self.m + act[still]] += rho * res.x[act[still]]
 
-    def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3) -> QPResult | None:
+    def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3, primal: bool = False) -> QPResult | None:
         """The QP step on the active set ``qp`` identified, with the exact (unmodified) Hessian.
 
         The convexified ``P`` that OSQP needs damps the step on the QP's face; once OSQP (with
@@ -453,7 +455,10 @@ class _Run:
         see :class:`.qp.FaceKKT`), ``delta`` raised by factors of 100 otherwise.  Where QDLDL's
         unpivoted factorisation was unstable and the pivoting LU solved the face instead, the
         step-only curvature test ``d'(H + delta I)d >= kappa |d|^2`` of the inertia-free method
-        of Chiang & Zavala (Comput. Optim. Appl. 64, 2016) stands in for the inertia.
+        of Chiang & Zavala (Comput. Optim. Appl. 64, 2016) stands in for the inertia.  With
+        ``primal=True`` and a feasible ``x0`` (the convexified QP's polished solution) the primal
+        active-set method runs instead of the primal-dual one: one change of the working set per
+        factorisation, but no cycling on the near-vertex faces of bang-bang QPs.
         """
         t = time.perf_counter()
         kappa = 1e-10 * scale
@@ -465,8 +470,9 @@ class _Run:
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye
-                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=10, bound_rows=self.m, kkt=self.face_kkt,
-                                        max_singular=self.FACE_MAX_SINGULAR)
+                pol = active_set_polish(Pp, q, A, l, u, x0, y0, max_iter=self.PRIMAL_BUDGET if primal else 10,
+                                        bound_rows=self.m, kkt=self.face_kkt, max_singular=self.FACE_MAX_SINGULAR,
+                                        primal_start=primal)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
                     self.stats["face_step_failures"] += 1
                     return None
@@ -686,7 +692,14 @@ class _Run:
                 qp = self.convex_qp(*args, polish=not face_first)
                 if face_first and qp.ok:
                     exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale)
-                    qp = exact if exact is not None else self.convex_qp(*args, polish=True)
+                    if exact is None:
+                        qp = self.convex_qp(*args, polish=True)
+                        if qp.ok and qp.polished:
+                            # the convexified QP's solution (polished: feasible) starts the primal
+                            # active-set method on the exact QP, one change of the working set at
+                            # a time: what still works where the primal-dual steps cycle
+                            exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale, tries=1, primal=True)
+                    qp = exact if exact is not None else qp
                 ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
                         and restorations < 3 and self.radius >= min(1.0, self.radius0):
