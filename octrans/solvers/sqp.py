@@ -698,7 +698,7 @@ class _Run:
                             # the convexified QP's solution (polished: feasible) starts the primal
                             # active-set method on the exact QP, one change of the working set at
                             # a time: what still works where the primal-dual steps cycle
-                            exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale, tries=1, primal=True)
+                            exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale, tries=3, primal=True)
                     qp = exact if exact is not None else qp
                 ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
