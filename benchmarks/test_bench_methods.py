@@ -57,14 +57,22 @@ def test_tether_400(benchmark, case, solver):
     _record(benchmark, sol)
 
 
+_TETHER_BASE = {}  # the 4.0 A solution per solver, shared by the re-solves
+
+
+@pytest.mark.parametrize("current", [3.9, 3.8, 4.1])
 @pytest.mark.parametrize("solver", list(TETHER_SOLVERS))
-def test_tether_warm_resolve(benchmark, solver):
-    """Re-solve after the current bound changes 4.0 -> 3.9 A, warm-started from the 4.0 A solution,
-    with the cold solve of the 3.9 A problem in ``extra_info`` (``cold_over_warm``, same run)."""
-    benchmark.group = "tether-warm-resolve"
+def test_tether_warm_resolve(benchmark, solver, current):
+    """Re-solve after the current bound changes 4.0 -> ``current`` A, warm-started from the 4.0 A
+    solution, with the cold solve of the new problem in ``extra_info`` (``cold_over_warm``, same
+    run)."""
+    benchmark.group = f"tether-warm-resolve-{current}"
     name, options = TETHER_SOLVERS[solver]
-    base = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=name, solver_options=options)
-    problem = oc.problem("tether", current_max=3.9)
+    if solver not in _TETHER_BASE:
+        _TETHER_BASE[solver] = oc.solve(oc.problem("tether"), "hermite-simpson", nodes=400, solver=name,
+                                        solver_options=options)
+    base = _TETHER_BASE[solver]
+    problem = oc.problem("tether", current_max=current)
     cold = oc.solve(problem, "hermite-simpson", nodes=400, solver=name, solver_options=options)
     sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
                              kwargs={"nodes": 400, "solver": name, "solver_options": options, "guess": base},
