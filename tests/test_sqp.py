@@ -604,6 +604,21 @@ def test_primal_active_set_pivots_where_the_released_face_has_no_curvature():
     np.testing.assert_allclose(res.y, [0.0, 1.0, 0.0], atol=1e-12)
 
 
+def test_primal_active_set_without_face_kkt_releases_plainly():
+    """The primal method with the bounds as general rows (no ``bound_rows``, so no QDLDL factors
+    and no release direction): min (x1^2 + x2^2)/2 - 2 x1 - x2/2 on [0, 1]^2 from the corner
+    (0, 0) releases, re-solves and blocks as in N&W Alg. 16.3, to (1, 0.5) with multiplier 1 on
+    x1's upper bound (by hand)."""
+    P = sp.identity(2, format="csc")
+    q = np.array([-2.0, -0.5])
+    A = sp.identity(2, format="csc")
+    l, u = np.zeros(2), np.ones(2)
+    res = active_set_polish(P, q, A, l, u, np.zeros(2), np.zeros(2), primal_start=True)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [1.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(res.y, [1.0, 0.0], atol=1e-12)
+
+
 def test_polish_counts_equal_bounds_as_fixed_variables():
     """x1 fixed by equal bounds, x2 + x3 = 1, min 1/2|x|^2 - 3 x2 - 2 x3: on the row the minimiser
     (x2, x3) = (1, 0) breaks both x2 <= 0.8 and x3 >= 0.1, but the row leaves one variable free

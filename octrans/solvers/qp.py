@@ -11,8 +11,8 @@
   Alg. 16.3, and Sec. 16.8 for faces without a minimiser) where they cycle; its release step
   follows the direction that leaves the released constraint and keeps the others, to the line's
   minimiser or the first constraint in the way, so that a face without curvature (the controls
-  of a bang-bang QP) is never factorised (inertia-controlling methods: Gill, Murray, Saunders &
-  Wright, SIAM Review 33, 1991);
+  of a bang-bang QP) is not factorised where QDLDL's factors of the current face give that
+  direction (inertia-controlling methods: Gill, Murray, Saunders & Wright, SIAM Review 33, 1991);
 - :class:`FaceKKT`: the polish's KKT systems on one fixed pattern, factorised by QDLDL (one
   symbolic analysis per SQP solve, the inertia from ``D``), SuperLU where that is unstable.
 
@@ -104,20 +104,29 @@ class FaceKKT:
         self.pos_A = K.positions(ac, n + ar)
         self.pos_D = K.positions(n + np.arange(m), n + np.arange(m))
         self.pos_Pdiag = K.positions(np.arange(n), np.arange(n))
-        self.P_row, self.P_col, self.A_row, self.A_col = pr, pc, ar, ac
+        self.pos_diag = K.positions(np.arange(N), np.arange(N))
+        # the entries each variable (a P row or column, an A_g column) and each general row touch:
+        # a working set zeroes only those (most of K is the same for every working set)
+        self.var_entries = _Incidence(np.concatenate([pr, pc, ac]), np.concatenate([self.pos_P, self.pos_P, self.pos_A]), n)
+        self.row_entries = _Incidence(ar, self.pos_A, m)
         self.solver = None
         self.factorisations = 0
 
     # a refined residual above this (relative to the rhs) is a singular face, not an unstable LDL'
+    # (measured on the tether with reg_dual = 1e-9: unstable faces refine to 1e-4 at worst, and
+    # SuperLU then solves them; singular ones stay at 1e-2 .. 1, and SuperLU confirmed each)
     SINGULAR = 1e-2
 
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
         try:
-            self.Pv = self.P_fixed.values(sp.triu(P, format="csc"))
-            self.Av = self.A_fixed.values(A_g)
+            Pv = self.P_fixed.values(sp.triu(P, format="csc"))
+            Av = self.A_fixed.values(A_g)
         except ValueError:
             return False
+        self.values = np.zeros(self.indices.size)  # K with every variable free and every row active
+        self.values[self.pos_P] = Pv
+        self.values[self.pos_A] = Av
         return True
 
     def factor(self, fixed: np.ndarray, active: np.ndarray):
@@ -125,10 +134,9 @@ class FaceKKT:
         :meth:`solve`, or None.  :meth:`inertia_ok` then reads the inertia of these factors."""
         import qdldl
 
-        keepP = ~fixed[self.P_row] & ~fixed[self.P_col]
-        data = np.zeros(self.indices.size)
-        data[self.pos_P] = np.where(keepP, self.Pv, 0.0)
-        data[self.pos_A] = np.where(active[self.A_row] & ~fixed[self.A_col], self.Av, 0.0)
+        data = self.values.copy()
+        data[self.var_entries.of(np.flatnonzero(fixed))] = 0.0
+        data[self.row_entries.of(np.flatnonzero(~active))] = 0.0
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
         N = self.n + self.m
@@ -161,12 +169,28 @@ class FaceKKT:
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
         returns the iterate of least residual and that residual (max norm)."""
         U0 = face
-        UT, d0 = U0.T, U0.diagonal()  # the transpose a CSR view, no copy
+        UT, d0 = U0.T, U0.data[self.pos_diag]  # the transpose a CSR view, no copy
 
         def K0(v):
             return U0 @ v + UT @ v - d0 * v
 
         return refine(self.solver.solve, K0, rhs, steps=5)
+
+
+class _Incidence:
+    """For each of ``count`` owners, the entries it touches (``owners[i]`` touches ``entries[i]``)."""
+
+    def __init__(self, owners: np.ndarray, entries: np.ndarray, count: int):
+        order = np.argsort(owners, kind="stable")
+        self.entries = entries[order]
+        self.ptr = np.searchsorted(owners[order], np.arange(count + 1))
+
+    def of(self, which: np.ndarray) -> np.ndarray:
+        """The entries touched by the owners ``which`` (with repeats)."""
+        starts = self.ptr[which]
+        lengths = self.ptr[which + 1] - starts
+        offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+        return self.entries[offsets + np.arange(int(lengths.sum()))]
 
 
 def refine(solve, K0, rhs: np.ndarray, steps: int):
@@ -246,11 +270,10 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
 
     def release_direction(j, at_lower, fixed, general, fact):
         """The step ``d`` that moves row ``j`` (in the working set, at its lower bound or not) off
-        its bound by one and keeps every other row of the working set, of least curvature: the
-        face's KKT system (factors ``fact``) with the unit change of row ``j`` on the right-hand
-        side (None without QDLDL's factors, or where they do not solve it)."""
-        if fact is None:
-            return None
+        its bound by one and keeps every other row of the working set, stationary for the QP's
+        curvature on that set (its minimiser where the reduced Hessian is positive definite):
+        the face's KKT system (QDLDL's factors ``fact``) with the unit change of row ``j`` on the
+        right-hand side; None where they do not solve it."""
         sign = 1.0 if at_lower else -1.0
         e = np.zeros(n)
         rhs_rows = np.zeros(bound_rows)
@@ -260,7 +283,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             rhs_rows[j] = sign
         rhs = np.concatenate([np.where(fixed, e, -(Pc @ e)), np.where(general[:bound_rows], rhs_rows - Ag @ e, 0.0)])
         sol, res = kkt.solve(fact, rhs)
-        if not (np.all(np.isfinite(sol)) and res <= 1e-8):
+        if not (np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs))))):
             return None
         return np.where(fixed, e, sol[:n])
 
@@ -401,17 +424,18 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             else:  # the face's minimiser is feasible: release the most wrong multiplier
                 x_cur = xs
                 j = int(release[0])
-                d = release_direction(j, bool(lower[j]), fixed, general, fact)
+                d = release_direction(j, bool(lower[j]), fixed, general, fact) if fact is not None else None
                 lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])
-                if d is not None:
+                slope = float((Pc @ x_cur + q) @ d) if d is not None else 0.0
+                if slope < 0:  # (it is -|y_j| but for rounding; otherwise the plain release)
                     # along the direction that leaves row j and keeps the rest of the working set,
                     # to the minimiser on that line or the first constraint in the way: where the
                     # face without row j has no curvature (a control of an LP-like QP) its KKT
                     # matrix is singular, and the constraint that blocks replaces row j (a pivot)
-                    slope, curv = float((Pc @ x_cur + q) @ d), float(d @ (Pc @ d))
+                    curv = float(d @ (Pc @ d))
                     t_min = -slope / curv if curv > 1e-12 * float(d @ d) else np.inf
                     step, b, at_lo = first_blocking(x_cur, d, ~(eq | lower | upper))
-                    if not (slope < 0 and min(t_min, step) < np.inf):
+                    if not min(t_min, step) < np.inf:  # a descent line without end: unbounded
                         return None
                     x_cur = x_cur + min(t_min, step) * d
                     if step < t_min:

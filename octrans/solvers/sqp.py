@@ -208,7 +208,8 @@ class _Run:
     # a face step gives up at its second singular face: on the four tether cases no face step
     # that met two succeeded (each then cost its whole budget of 10 factorisations)
     FACE_MAX_SINGULAR = 2
-    # working-set changes the primal active-set face step may make (one per factorisation)
+    # iterations (factorisations) of the primal active-set face step: one working-set change or
+    # one pivot each
     PRIMAL_BUDGET = 15
 
     def __init__(self, nlp: NLP, settings: dict):
@@ -457,8 +458,8 @@ class _Run:
         step-only curvature test ``d'(H + delta I)d >= kappa |d|^2`` of the inertia-free method
         of Chiang & Zavala (Comput. Optim. Appl. 64, 2016) stands in for the inertia.  With
         ``primal=True`` and a feasible ``x0`` (the convexified QP's polished solution) the primal
-        active-set method runs instead of the primal-dual one: one change of the working set per
-        factorisation, but no cycling on the near-vertex faces of bang-bang QPs.
+        active-set method runs instead of the primal-dual one: one working-set change (or pivot)
+        per factorisation, but no cycling on the near-vertex faces of bang-bang QPs.
         """
         t = time.perf_counter()
         kappa = 1e-10 * scale
@@ -694,11 +695,12 @@ class _Run:
                     exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale)
                     if exact is None:
                         qp = self.convex_qp(*args, polish=True)
-                        if qp.ok and qp.polished:
-                            # the convexified QP's solution (polished: feasible) starts the primal
-                            # active-set method on the exact QP, one change of the working set at
-                            # a time: what still works where the primal-dual steps cycle
-                            exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale, tries=3, primal=True)
+                        if qp.ok and qp.polished and "native" not in qp.info:
+                            # the convexified QP's solution, polished by ours (so feasible to 1e-9,
+                            # not just to OSQP's tolerance), starts the primal active-set method on
+                            # the exact QP, one working-set change (or pivot) per factorisation:
+                            # what still works where the primal-dual steps cycle
+                            exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale, primal=True)
                     qp = exact if exact is not None else qp
                 ymax = self.qp_ymax(qp)
                 if ((not qp.ok) or ymax > self.Y_BIG * gmax) and self.violation(g) > s["tol"] \
