@@ -100,4 +100,5 @@ def test_sqp_warm_re_solve_after_a_bound_change(current, optimum):
     assert warm.stats["iterations"] <= 15
     assert warm.objective == pytest.approx(optimum, rel=1e-6)
     assert warm.kkt_residuals().max < 1e-9
+    assert warm.stats["primal_face_steps"] >= 1  # what gets it past the near-vertex where it crawled
     assert "fallback" not in warm.stats

@@ -224,7 +224,8 @@ class _Run:
         self.eq = self.lbg == self.ubg
         self.stats = {k: 0 for k in ("qp_iterations", "polish_successes", "polish_attempts", "backtracks",
                                      "second_order_corrections", "elastic_iterations", "hessian_modifications",
-                                     "evaluations", "face_steps", "face_step_failures", "face_rejections")}
+                                     "evaluations", "face_steps", "face_step_failures", "face_rejections",
+                                     "primal_face_steps", "primal_face_step_failures")}
         self.t_eval = self.t_qp = self.t_hess = 0.0
         self.history: dict[str, list] = {k: [] for k in ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit",
                                                          "qp_status", "qp_iter", "hessian")}
@@ -475,14 +476,15 @@ class _Run:
                                         bound_rows=self.m, kkt=self.face_kkt, max_singular=self.FACE_MAX_SINGULAR,
                                         primal_start=primal)
                 if pol is None:  # the active-set iteration did not settle: a larger delta rarely helps
-                    self.stats["face_step_failures"] += 1
+                    self.stats["primal_face_step_failures" if primal else "face_step_failures"] += 1
                     return None
                 d = pol.x
                 inertia_ok = pol.info.get("inertia_ok")  # from QDLDL's factors, when they were used
                 if inertia_ok if inertia_ok is not None else float(d @ (Pp @ d)) >= kappa * float(d @ d):
                     self.face_delta = delta
-                    self.stats["face_steps"] += 1
+                    self.stats["primal_face_steps" if primal else "face_steps"] += 1
                     pol.info["face_delta"] = delta
+                    pol.info["primal"] = primal
                     return pol
                 self.stats["face_rejections"] += 1  # wrong inertia (or curvature)
                 delta *= 100.0
@@ -534,7 +536,7 @@ class _Run:
             qs = f"{qp.status[:12]:>12s},{qp.iterations:5d}" if qp else " " * 18
             hmod = f"{hmod or '-'} mu={self._mu:.0e} R={self.radius:.0e}" if qp else hmod
             if qp and "face_delta" in qp.info:
-                hmod += f" face(delta={qp.info['face_delta']:.0e})"
+                hmod += f" face({'primal, ' if qp.info.get('primal') else ''}delta={qp.info['face_delta']:.0e})"
             if self.barrier:
                 hmod += f" barrier={self.barrier:.0e}"
             print(f"{k:5d}  {f:+.8e}  {kkt.primal:8.2e}  {kkt.stationarity:8.2e}  {kkt.complementarity:8.2e}"
