@@ -64,8 +64,9 @@ _TETHER_BASE = {}  # the 4.0 A solution per solver, shared by the re-solves
 @pytest.mark.parametrize("solver", list(TETHER_SOLVERS))
 def test_tether_warm_resolve(benchmark, solver, current):
     """Re-solve after the current bound changes 4.0 -> ``current`` A, warm-started from the 4.0 A
-    solution, with the cold solve of the new problem in ``extra_info`` (``cold_over_warm``, same
-    run)."""
+    solution, with the cold solve of the new problem in ``extra_info``: ``cold_over_warm`` is the
+    ratio of the fastest of three solver runs each (``solve_time``, interleaved, so that the
+    machine's drift hits both alike)."""
     benchmark.group = f"tether-warm-resolve-{current}"
     name, options = TETHER_SOLVERS[solver]
     if solver not in _TETHER_BASE:
@@ -73,13 +74,20 @@ def test_tether_warm_resolve(benchmark, solver, current):
                                         solver_options=options)
     base = _TETHER_BASE[solver]
     problem = oc.problem("tether", current_max=current)
-    cold = oc.solve(problem, "hermite-simpson", nodes=400, solver=name, solver_options=options)
-    sol = benchmark.pedantic(oc.solve, args=(problem, "hermite-simpson"),
-                             kwargs={"nodes": 400, "solver": name, "solver_options": options, "guess": base},
-                             rounds=1, iterations=1)
-    benchmark.extra_info.update(cold_time=cold.stats["solve_time"], warm_time=sol.stats["solve_time"],
-                                cold_over_warm=cold.stats["solve_time"] / sol.stats["solve_time"],
-                                cold_iterations=cold.stats["iterations"], cold_objective=cold.objective)
+    colds, warms = [], []
+
+    def cold_solve():  # before each timed round, untimed
+        colds.append(oc.solve(problem, "hermite-simpson", nodes=400, solver=name, solver_options=options))
+
+    def warm_solve():
+        warms.append(oc.solve(problem, "hermite-simpson", nodes=400, solver=name, solver_options=options, guess=base))
+        return warms[-1]
+
+    sol = benchmark.pedantic(warm_solve, setup=cold_solve, rounds=3, iterations=1)
+    cold_time = min(c.stats["solve_time"] for c in colds)
+    warm_time = min(w.stats["solve_time"] for w in warms)
+    benchmark.extra_info.update(cold_time=cold_time, warm_time=warm_time, cold_over_warm=cold_time / warm_time,
+                                cold_iterations=colds[0].stats["iterations"], cold_objective=colds[0].objective)
     _record(benchmark, sol)
 
 
