@@ -27,8 +27,11 @@ Three parts that make it follow IPOPT's path on bang-bang (LP-like) problems, on
    KKT matrix has the right inertia (reduced Hessian positive definite, read off QDLDL's ``D``:
    :class:`.qp.FaceKKT`); the next iteration first tries the face step on the previous active set
    without OSQP.  On the tether the shift that OSQP's ``P`` needs would otherwise make the
-   iteration crawl.  Warm starts too: the first face step is then on the previous solution's
-   active set (tether 4.0 -> 3.9 A: 11 iterations against 39 cold).
+   iteration crawl.  Where both face steps fail, the convexified QP's (polished, feasible)
+   solution starts the primal active-set method on the exact QP (``face_step(primal=True)``),
+   which does not cycle at the near-vertices of bang-bang QPs.  Warm starts too: the first face
+   step is then on the previous solution's active set (tether 4.0 -> 3.9 / 3.8 / 4.1 A: 9 / 10 /
+   10 iterations against 38 / 59 / 34 cold).
 7. ``interior_start``: the first iterations minimise the log-barrier problem of the variable
    bounds, with the primal-dual barrier Hessian, bound multipliers and fraction-to-boundary rule
    of Wächter & Biegler (Math. Program. 106, 2006, Eqs. 7, 12-16) and the barrier parameter
