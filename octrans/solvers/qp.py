@@ -105,10 +105,12 @@ class FaceKKT:
         self.pos_D = K.positions(n + np.arange(m), n + np.arange(m))
         self.pos_Pdiag = K.positions(np.arange(n), np.arange(n))
         self.pos_diag = K.positions(np.arange(N), np.arange(N))
-        # the entries each variable (a P row or column, an A_g column) and each general row touch:
-        # a working set zeroes only those (most of K is the same for every working set)
-        self.var_entries = _Incidence(np.concatenate([pr, pc, ac]), np.concatenate([self.pos_P, self.pos_P, self.pos_A]), n)
-        self.row_entries = _Incidence(ar, self.pos_A, m)
+        # the entries each variable (a P row or column, an A_g column) and each general row touch,
+        # as incidence matrices (row i: the entries of owner i): a working set zeroes only those
+        # (most of K is the same for every working set)
+        owners, entries = np.concatenate([pr, pc, ac]), np.concatenate([self.pos_P, self.pos_P, self.pos_A])
+        self.var_entries = sp.csr_matrix((np.ones(owners.size), (owners, entries)), shape=(n, self.indices.size))
+        self.row_entries = sp.csr_matrix((np.ones(ar.size), (ar, self.pos_A)), shape=(m, self.indices.size))
         self.solver = None
         self.factorisations = 0
 
@@ -135,8 +137,8 @@ class FaceKKT:
         import qdldl
 
         data = self.values.copy()
-        data[self.var_entries.of(np.flatnonzero(fixed))] = 0.0
-        data[self.row_entries.of(np.flatnonzero(~active))] = 0.0
+        data[self.var_entries[fixed].indices] = 0.0
+        data[self.row_entries[~active].indices] = 0.0
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
         N = self.n + self.m
@@ -177,20 +179,9 @@ class FaceKKT:
         return refine(self.solver.solve, K0, rhs, steps=5)
 
 
-class _Incidence:
-    """For each of ``count`` owners, the entries it touches (``owners[i]`` touches ``entries[i]``)."""
-
-    def __init__(self, owners: np.ndarray, entries: np.ndarray, count: int):
-        order = np.argsort(owners, kind="stable")
-        self.entries = entries[order]
-        self.ptr = np.searchsorted(owners[order], np.arange(count + 1))
-
-    def of(self, which: np.ndarray) -> np.ndarray:
-        """The entries touched by the owners ``which`` (with repeats)."""
-        starts = self.ptr[which]
-        lengths = self.ptr[which + 1] - starts
-        offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
-        return self.entries[offsets + np.arange(int(lengths.sum()))]
+def _scale(v: np.ndarray) -> float:
+    """``max(1, |v|_inf)``: what the polish's tolerances are relative to."""
+    return max(1.0, float(np.max(np.abs(v), initial=0.0)))
 
 
 def refine(solve, K0, rhs: np.ndarray, steps: int):
@@ -199,7 +190,7 @@ def refine(solve, K0, rhs: np.ndarray, steps: int):
     and that residual (max norm).  It stops at 1e-14 relative or when the residual stops
     decreasing (a singular ``K0``)."""
     sol = solve(rhs)
-    tol = 1e-14 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+    tol = 1e-14 * _scale(rhs)
     r = rhs - K0(sol)
     best, best_res = sol, float(np.max(np.abs(r), initial=0.0))
     for _ in range(steps):
@@ -238,7 +229,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
     n, m = P.shape[0], A.shape[0]
     A = sp.csr_matrix(A)
     Ax = A @ x
-    scale_y = max(1.0, float(np.max(np.abs(y), initial=0.0)))
+    scale_y = _scale(y)
     tol_y = 1e-9 * scale_y
     eq = (l == u)
     gap = 1e-9 * np.maximum(1.0, np.abs(Ax))
@@ -283,7 +274,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             rhs_rows[j] = sign
         rhs = np.concatenate([np.where(fixed, e, -(Pc @ e)), np.where(general[:bound_rows], rhs_rows - Ag @ e, 0.0)])
         sol, res = kkt.solve(fact, rhs)
-        if not (np.all(np.isfinite(sol)) and res <= 1e-8 * max(1.0, float(np.max(np.abs(rhs))))):
+        if not (np.all(np.isfinite(sol)) and res <= 1e-8 * _scale(rhs)):
             return None
         return np.where(fixed, e, sol[:n])
 
@@ -335,7 +326,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
                                   np.where(general[:bound_rows], bvals[:bound_rows] - Ag @ xs, 0.0)])
             sol, res = kkt.solve(fact, rhs)
-            scale_rhs = max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+            scale_rhs = _scale(rhs)
             if np.all(np.isfinite(sol)) and res <= 1e-8 * scale_rhs:
                 xs[free] = sol[:n][free]
                 ys[:bound_rows] = sol[n:]
@@ -361,7 +352,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
                 sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
                 if not np.all(np.isfinite(sol)):
                     return None
-                singular = res > 1e-8 * max(1.0, float(np.max(np.abs(rhs), initial=0.0)))
+                singular = res > 1e-8 * _scale(rhs)
             if singular:
                 # a residual even the pivoting LU leaves (or QDLDL's, see above): a (numerically)
                 # singular face, dependent active constraints.  Back off: without the constraints
@@ -394,7 +385,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         wrong_hi = upper & (ys < -tol_y)
         if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
             res = QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
-                           residual=qp_residual(P, q, A, l, u, xs, ys))
+                           residual=qp_residual(P, q, A, l, u, xs, ys), info={"by": "active_set_polish"})
             if fact is not None:
                 res.info["inertia_ok"] = kkt.inertia_ok()
             return res
@@ -404,7 +395,7 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
             p = xs - x_cur
             Pp = Pc @ p
             curvature = float(p @ Pp)
-            moved = float(np.max(np.abs(p), initial=0.0)) > 1e-7 * max(1.0, float(np.max(np.abs(x_cur), initial=0.0)))
+            moved = float(np.max(np.abs(p), initial=0.0)) > 1e-7 * _scale(x_cur)
             if moved and curvature <= -1e-12 * float(p @ p):
                 # negative curvature on the way to the face's stationary point: xs is a saddle,
                 # so go downhill along that line to the first constraint that blocks (N&W 2006,

@@ -700,7 +700,7 @@ class _Run:
                     exact = self.face_step(H_mu, q, A, l, u, qp.x, qp.y, h_scale)
                     if exact is None:
                         qp = self.convex_qp(*args, polish=True)
-                        if qp.ok and qp.polished and "native" not in qp.info:
+                        if qp.ok and qp.info.get("by") == "active_set_polish":
                             # the convexified QP's solution, polished by ours (so feasible to 1e-9,
                             # not just to OSQP's tolerance), starts the primal active-set method on
                             # the exact QP, one working-set change (or pivot) per factorisation:
