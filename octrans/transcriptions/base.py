@@ -73,5 +73,11 @@ class Transcription(ABC):
     def dense_output(cls, data: dict[str, np.ndarray], t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States ``(nx, len(t))`` and controls ``(nu, len(t))`` at any times in the horizon."""
 
+    @classmethod
+    def error_intervals(cls, data: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """The intervals the error is estimated on (boundary times, user units) and the degree of
+        the scheme's state polynomial on each (:mod:`octrans.refinement.error`)."""
+        raise NotImplementedError(f"transcription {cls.name!r} does not say where to estimate its error")
+
     def describe(self) -> str:
         return self.name

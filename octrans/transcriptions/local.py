@@ -247,13 +247,22 @@ class LocalCollocation(Transcription):
             L_nodes = np.asarray(ocp.L.map(N)(X, U, np.repeat(P[:, None], N, axis=1), T[None, :])) if ocp.nq else np.zeros((0, N))
             hamiltonian = phi_q @ L_nodes + np.sum(lam * f_nodes, axis=0)
 
-        dense = {"t": T, "x": X, "u": U, "xdot": f_nodes}
+        dense = {"t": T, "x": X, "u": U, "xdot": f_nodes, "phi_q": phi_q}
         if self.midpoint_variables:
             dense["xm"], dense["um"] = mid
         return Solution.from_parts(
             ocp=ocp, transcription=self, result=result, t=T, X=X, U=U, P=P,
             costates=costates, hamiltonian=hamiltonian, dense=dense, nlp=nlp,
         )
+
+    #: degree of the state interpolant on an interval (quadratic trapezoidal, cubic Hermite)
+    state_degree: ClassVar[int] = 3
+
+    @classmethod
+    def error_intervals(cls, data):
+        """The mesh intervals, each with the state interpolant's degree."""
+        T = np.asarray(data["t"], dtype=float)
+        return T, np.full(T.size - 1, cls.state_degree)
 
     @staticmethod
     def _lagrangian_jacobians(F: ca.Function, ocp: OCP) -> ca.Function:

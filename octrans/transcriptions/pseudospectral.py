@@ -513,6 +513,7 @@ class LegendrePseudospectral(Transcription):
 
         mu = block_multipliers(C, result.lam_g, "defects")
         costates = hamiltonian = None
+        phi_q = np.zeros(ocp.nq)
         if mu is not None:
             beta = event_multipliers(C, result.lam_g)
             phi_q = integral_weights_at(ocp, X[:, 0], X[:, -1], t0, tf, P, q, beta)
@@ -521,7 +522,7 @@ class LegendrePseudospectral(Transcription):
             L_s = np.asarray(ocp.L.map(M.n_support)(X, Us, Ps, Ts[None, :])) if ocp.nq else np.zeros((0, M.n_support))
             hamiltonian = phi_q @ L_s + np.sum(costates * f_s, axis=0)
 
-        dense = {"t": Ts, "x": X, "uc": U, "xdot": f_s, "breaks": t0 + span * self.breaks,
+        dense = {"t": Ts, "x": X, "uc": U, "xdot": f_s, "breaks": t0 + span * self.breaks, "phi_q": phi_q,
                  "degree": np.array(self.degrees, dtype=float),
                  "u_lower": ocp.u_bounds[0], "u_upper": ocp.u_bounds[1]}
         return Solution.from_parts(
@@ -617,6 +618,11 @@ class LegendrePseudospectral(Transcription):
         if "u_lower" in data and U.shape[0]:
             U = np.clip(U, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
         return X, U
+
+    @classmethod
+    def error_intervals(cls, data):
+        """The segments, each with its degree."""
+        return np.asarray(data["breaks"], dtype=float), np.asarray(data["degree"], dtype=float).round().astype(int) + 1
 
     @staticmethod
     def _segment_states(data, r: SegmentRule, ss: int, s: np.ndarray, half: float) -> np.ndarray:

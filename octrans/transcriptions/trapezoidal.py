@@ -17,6 +17,7 @@ class Trapezoidal(LocalCollocation):
 
     name = "trapezoidal"
     order = 2
+    state_degree = 2
     description = "trapezoidal collocation, controls and states at the nodes"
 
     def interval_function(self, ocp: OCP) -> ca.Function:

@@ -1,0 +1,172 @@
+"""The error estimate of a solution, per mesh interval (local schemes) or segment (pseudospectral).
+
+On each interval ``[a, b]`` the scheme's own interpolants ``x(t)``, ``u(t)`` are sampled at
+its start and ``m`` Legendre–Gauss points ``s_j``, and the dynamics integrated from the start,
+
+    ``x_hat(s_j) = x(a) + int_a^{s_j} f(x(s), u(s), p, s) ds``
+
+(the interpolant of ``f`` through those ``m + 1`` points), there and at ``b``.  The estimate is the
+largest ``|x_hat - x|`` relative to ``1 + max_t |x_i(t)|``:
+
+- for the local schemes this is the integrated residual ``int (x' - f)`` of the interpolant,
+  the quantity Betts' refinement equidistributes (Betts, *Practical Methods for Optimal
+  Control*, 2nd ed., Sec. 4.7.1, eq. (4.163), PSOPT ``mesh.cxx``), here signed and from the
+  interval start rather than of ``|x' - f|``;
+- for the pseudospectral schemes it is the difference between the state polynomial and an
+  integration of the dynamics on a larger point set (Patterson, Hager & Rao, *Optim. Control
+  Appl. Meth.* 36 (2015) 398-421, Sec. 3; Dymos ``ph_adaptive/error_estimation.py``).
+
+The relative scale ``1 + max |x_i|`` is the one both references use.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..nodes import integration_matrix, interpolation_matrix, legendre_gauss
+from ..transcriptions.local import hermite_cubic
+
+#: Gauss points beyond the interval's polynomial degree: enough that the integration error is
+#: far below the estimated one (measured: 4 and 8 extra give the same estimate to 3 digits on
+#: the linear-quadratic and brachistochrone problems).
+EXTRA_POINTS = 4
+#: ``H`` counts as strictly convex in ``u`` where ``lambda_min(H_uu)`` exceeds this fraction
+#: of ``max(|H_uu|, |H_u|)``: a linear Hamiltonian gives exactly 0
+CONVEXITY = 1e-8
+#: an interval with this many nodes or more is a pseudospectral segment: polynomial costates
+POLY_NODES = 4
+
+
+@dataclass(frozen=True)
+class ErrorEstimate:
+    """Relative error estimate per mesh interval or segment.
+
+    ``edges`` (``K + 1``,) the interval boundaries (user time), ``values`` (``K``,) the estimate
+    on each, ``per_state`` (``nx`` x ``K``) the same for each state.
+    """
+
+    edges: np.ndarray
+    values: np.ndarray
+    per_state: np.ndarray
+    state_names: tuple[str, ...]
+
+    @property
+    def max(self) -> float:
+        return float(np.max(self.values)) if self.values.size else 0.0
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.values)) if self.values.size else 0.0
+
+    @property
+    def worst_interval(self) -> tuple[float, float]:
+        k = int(np.argmax(self.values))
+        return float(self.edges[k]), float(self.edges[k + 1])
+
+    def __len__(self) -> int:
+        return int(self.values.size)
+
+    def __repr__(self) -> str:
+        a, b = self.worst_interval
+        return (f"ErrorEstimate(max={self.max:.3e} on [{a:.6g}, {b:.6g}], mean={self.mean:.3e}, "
+                f"intervals={len(self)})")
+
+
+def estimate_error(solution, ocp=None) -> ErrorEstimate:
+    """The :class:`ErrorEstimate` of ``solution`` (see the module docstring)."""
+    ocp = ocp if ocp is not None else solution._ocp
+    scheme = solution._scheme()
+    edges, degrees = scheme.error_intervals(solution.dense)
+    edges = np.asarray(edges, dtype=float)
+    m = int(np.max(degrees)) + EXTRA_POINTS
+    g, _ = legendre_gauss(m)
+    s = np.concatenate([[-1.0], g])                 # the interval start and m Gauss points
+    A = integration_matrix(s, np.concatenate([g, [1.0]]))
+    a, b = edges[:-1], edges[1:]
+    half = 0.5 * (b - a)
+    K, n = a.size, s.size
+    t_in = (a[:, None] + half[:, None] * (s[None, :] + 1.0)).ravel()         # (K n,)
+    X, U = scheme.dense_output(solution.dense, t_in)
+    U = stationary_controls(solution, ocp, edges, t_in, X, U)
+    Xb, _ = scheme.dense_output(solution.dense, b)
+    nx = X.shape[0]
+    P = np.array([solution.parameters[name] for name in ocp.parameter_names], dtype=float)
+    F = np.asarray(ocp.f.map(K * n)(X, U, np.repeat(P[:, None], K * n, axis=1), t_in[None, :])).reshape(nx, K, n)
+    X = X.reshape(nx, K, n)
+    x_hat = X[:, :, :1] + half[None, :, None] * np.einsum("ikj,lj->ikl", F, A)   # at g and b
+    x_int = np.concatenate([X[:, :, 1:], Xb[:, :, None]], axis=2)
+    scale = 1.0 + np.max(np.abs(X.reshape(nx, -1)), axis=1, initial=0.0)
+    per_state = np.max(np.abs(x_hat - x_int), axis=2) / scale[:, None]
+    values = np.max(per_state, axis=0) if nx else np.zeros(K)
+    return ErrorEstimate(edges=edges, values=values, per_state=per_state, state_names=tuple(ocp.state_names))
+
+
+def _hamiltonian_derivatives(ocp) -> ca.Function:
+    """``(H_x, H_u, H_uu)`` of ``H = phi' L + lambda' f`` at ``(x, u, p, t, lambda, phi)``."""
+    x, u, p, t = (ca.SX.sym(n, k) for n, k in (("x", ocp.nx), ("u", ocp.nu), ("p", ocp.np), ("t", 1)))
+    lam, phi = ca.SX.sym("lam", ocp.nx), ca.SX.sym("phi", ocp.nq)
+    H = ca.dot(lam, ocp.f(x, u, p, t)) + (ca.dot(phi, ocp.L(x, u, p, t)) if ocp.nq else 0)
+    Hu = ca.gradient(H, u)
+    return ca.Function("H_derivatives", [x, u, p, t, lam, phi], [ca.gradient(H, x), Hu, ca.jacobian(Hu, u)])
+
+
+def _costate_interpolant(solution, ocp, P, dH) -> tuple[np.ndarray, np.ndarray]:
+    """Node times and the cubic Hermite data (values, slopes ``-H_x``) of the costates."""
+    T = solution.t
+    lam = np.vstack([solution.costates[n] for n in ocp.state_names])
+    X = np.vstack([solution.states[n] for n in ocp.state_names])
+    U = np.vstack([solution.controls[n] for n in ocp.control_names])
+    phi = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)
+    n = T.size
+    Hx = np.asarray(dH.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], lam,
+                              np.repeat(phi[:, None], n, axis=1))[0])
+    return lam, -Hx
+
+
+def _costates_at(T, lam, slopes, edges, t) -> np.ndarray:
+    """Costates at times ``t``: on an interval holding at least :data:`POLY_NODES` nodes (a
+    pseudospectral segment) the polynomial through them, else the cubic Hermite interpolant
+    with the slopes ``-H_x`` (a local scheme's interval)."""
+    out = hermite_cubic({"t": T, "x": lam, "xdot": slopes}, t)
+    k_of = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, edges.size - 2)
+    for k in np.unique(k_of):
+        nodes = np.flatnonzero((T >= edges[k]) & (T <= edges[k + 1]))
+        if nodes.size < POLY_NODES:
+            continue
+        idx = np.flatnonzero(k_of == k)
+        out[:, idx] = lam[:, nodes] @ interpolation_matrix(T[nodes], t[idx]).T
+    return out
+
+
+def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
+    """The controls that make ``H_u = 0`` along the interpolated states and costates.
+
+    Where ``H`` is strictly convex in the controls one Newton step ``u - H_uu^{-1} H_u`` from
+    the interpolated control (exact when ``H`` is quadratic in ``u``), clipped to the control
+    bounds; elsewhere (bang-bang and singular arcs, ``H`` linear in ``u``) the interpolated
+    control.  With them the estimate sees the error of the control's representation, which
+    the dynamics residual alone misses when the interpolants satisfy the dynamics exactly
+    (the linear-quadratic problem ``x' = u`` under every scheme).
+    """
+    if not ocp.nu or not solution.costates or any(np.any(~np.isfinite(v)) for v in solution.costates.values()):
+        return U
+    P = np.array([solution.parameters[n] for n in ocp.parameter_names], dtype=float)
+    dH = _hamiltonian_derivatives(ocp)
+    lam_nodes, slopes = _costate_interpolant(solution, ocp, P, dH)
+    lam = _costates_at(solution.t, lam_nodes, slopes, edges, t)
+    phi = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)
+    n = t.size
+    _, Hu, Huu = dH.map(n)(X, U, np.repeat(P[:, None], n, axis=1), t[None, :], lam, np.repeat(phi[:, None], n, axis=1))
+    nu = ocp.nu
+    Hu = np.asarray(Hu)
+    Huu = np.asarray(Huu).reshape(nu, n, nu).transpose(1, 0, 2)           # (n, nu, nu)
+    out = U.copy()
+    scale = np.maximum(np.abs(Huu).max(axis=(1, 2)), 1e-300)
+    eig_min = np.linalg.eigvalsh(0.5 * (Huu + Huu.transpose(0, 2, 1)))[:, 0]
+    convex = eig_min > CONVEXITY * np.maximum(scale, np.abs(Hu).max(axis=0))
+    if np.any(convex):
+        step = np.linalg.solve(Huu[convex], Hu[:, convex].T[:, :, None])[:, :, 0].T
+        out[:, convex] = np.clip(U[:, convex] - step, ocp.u_bounds[0][:, None], ocp.u_bounds[1][:, None])
+    return out
