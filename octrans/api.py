@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import inspect
+import math
+import numbers
 import time
 from typing import Any
 
 from . import registry
 from .errors import DefinitionError, DefinitionTypeError, SolveError
 from .problem import Problem
+from .refinement.loop import MAX_MESH_ITERATIONS, MAX_NODES, refine
 from .solvers.base import NLPSolver
 from .transcriptions.base import Transcription
 
@@ -94,6 +97,9 @@ def solve(
     solver: Any = "ipopt",
     solver_options: dict[str, Any] | None = None,
     guess: Any = None,
+    tolerance: float | None = None,
+    max_mesh_iterations: int = MAX_MESH_ITERATIONS,
+    max_nodes: int = MAX_NODES,
     raise_on_failure: bool = False,
     verbose: bool = False,
 ):
@@ -113,6 +119,15 @@ def solve(
         ``"ipopt"`` or ``"sqp"``; ``solver_options`` are passed to it.
     guess : Solution, optional
         Warm start from a previous solution on any mesh.
+    tolerance : float, optional
+        Refine the mesh, starting from the given (or default) one, until the relative error
+        estimate ``sol.error_estimate.max`` is at most ``tolerance`` (:mod:`octrans.refinement`);
+        each mesh is warm-started from the previous one and recorded in ``sol.mesh_history``.
+        Without it the given mesh is solved once.
+    max_mesh_iterations, max_nodes : int
+        Limits of a refinement: meshes solved (default 10) and the size of a mesh (default
+        20000 nodes or points).  A refinement stopped by them returns its last solution with
+        status ``optimal_inaccurate`` and the reached estimate in ``sol.message``.
     raise_on_failure : bool
         Raise :class:`~octrans.errors.SolveError` instead of returning ``success == False``.
     verbose : bool
@@ -128,8 +143,35 @@ def solve(
     if verbose:
         options.setdefault("verbose", True)
     nlp_solver = _solver(solver, options)
-    t_start = time.perf_counter()
+    if tolerance is not None:
+        _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes)
     ocp = problem.compile()
+    if tolerance is None:
+        sol = _solve_mesh(ocp, scheme, nlp_solver, guess)
+    else:
+        sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g), scheme, ocp, tolerance=float(tolerance),
+                     guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes)
+    if raise_on_failure and not sol.success:
+        raise SolveError(sol.status.value, sol.message)
+    return sol
+
+
+def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes) -> None:
+    if isinstance(tolerance, bool) or not isinstance(tolerance, numbers.Real):
+        raise DefinitionTypeError(f"tolerance must be a positive number (e.g. 1e-6), got {tolerance!r}")
+    if not math.isfinite(tolerance) or tolerance <= 0:
+        raise DefinitionError(f"tolerance must be a positive finite number (e.g. 1e-6), got {tolerance!r}")
+    for name, value in (("max_mesh_iterations", max_mesh_iterations), ("max_nodes", max_nodes)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+            raise DefinitionError(f"{name} must be a positive integer, got {value!r}")
+    if scheme.refinement is None:
+        raise DefinitionError(f"transcription {scheme.name!r} does not support mesh refinement (tolerance=); "
+                              "the built-in schemes all do")
+
+
+def _solve_mesh(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess):
+    """Transcribe, solve and reconstruct on one mesh, with the time split in ``sol.stats``."""
+    t_start = time.perf_counter()
     nlp = scheme.transcribe(ocp, guess=guess)
     t_transcribe = time.perf_counter() - t_start
     result = nlp_solver.solve(nlp)
@@ -144,6 +186,4 @@ def solve(
         "solve_time": result.stats.get("solve_time", t_solve_end - t_start - t_transcribe),
         "reconstruct_time": t_end - t_solve_end,
     })
-    if raise_on_failure and not sol.success:
-        raise SolveError(sol.status.value, sol.message)
     return sol

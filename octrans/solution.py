@@ -38,6 +38,7 @@ class Solution:
     nlp_result: Any = field(default=None, repr=False, compare=False)
     _nlp: Any = field(default=None, repr=False, compare=False)
     _scheme_cls: Any = field(default=None, repr=False, compare=False)
+    _error_estimate: Any = field(default=None, repr=False, compare=False)
 
     # -- construction ------------------------------------------------------------
     @classmethod
@@ -118,6 +119,28 @@ class Solution:
                 arcs.append((float(self.t[start]), float(self.t[k - 1]), float(H.max() - H.min())))
                 start = k
         return arcs
+
+    @property
+    def error_estimate(self):
+        """The relative error estimate per mesh interval or segment, and its maximum
+        (:class:`octrans.refinement.ErrorEstimate`; ``.values``, ``.max``, ``.mean``,
+        ``.edges``).  After ``oc.solve(..., tolerance=)`` it includes the switches' misplacement."""
+        if self._error_estimate is None:
+            if self._ocp is None:
+                raise ValueError("the error estimate needs the problem: not available on a loaded solution "
+                                 "(solve again, or use octrans.refinement.estimate_error(sol, problem.compile()))")
+            from .refinement import estimate_error
+
+            self._error_estimate = estimate_error(self, self._ocp)
+        return self._error_estimate
+
+    @property
+    def mesh_history(self) -> list:
+        """One :class:`octrans.refinement.MeshRecord` per mesh of a refinement
+        (``oc.solve(..., tolerance=)``); a single solve has an empty history."""
+        from .refinement import MeshRecord
+
+        return [MeshRecord(**r) for r in self.metadata.get("mesh_history", [])]
 
     def kkt_residuals(self):
         """Scaled KKT residuals of the NLP solution (:mod:`octrans.kkt`), the same for every solver."""

@@ -178,6 +178,9 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     ys, ok, msg, nfev = [x0], True, "", 0
     x = x0
     for k in range(T.size - 1):
+        if T[k + 1] == T[k]:  # a control jump (repeated node)
+            ys.append(x)
+            continue
         r = solve_ivp(rhs, (T[k], T[k + 1]), x, method=method, rtol=rtol, atol=atol)
         nfev += r.nfev
         if not r.success:

@@ -6,6 +6,6 @@ local schemes), :mod:`.pseudospectral` (ph refinement of the Legendre schemes) a
 :mod:`.switches` (bang-bang switches located from the switching function or the control).
 """
 from .error import ErrorEstimate, estimate_error
-# from .loop import MeshRecord, refine
+from .loop import MeshRecord, refine
 
 __all__ = ["ErrorEstimate", "MeshRecord", "estimate_error", "refine"]

@@ -59,6 +59,10 @@ class Transcription(ABC):
     #: the mesh ``oc.solve`` uses when it is given no mesh argument
     default_mesh: ClassVar[dict] = {}
     description: ClassVar[str] = ""
+    #: how ``oc.solve(..., tolerance=)`` refines this scheme's mesh: "h" (points added and
+    #: removed, :mod:`octrans.refinement.local`) or "ph" (degrees raised, segments split and
+    #: merged, :mod:`octrans.refinement.pseudospectral`); None: no refinement
+    refinement: ClassVar[str | None] = None
 
     @abstractmethod
     def transcribe(self, ocp: OCP, guess: Solution | None = None) -> NLP:

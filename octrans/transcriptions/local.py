@@ -13,7 +13,8 @@ node into the contributions of its two intervals: with ``l_k = mu_k' G_k + phi_q
     ``lambda_k^+ = dl_k/dx_l``,   ``lambda_k^- = -dl_{k-1}/dx_r``,
 
 which are equal at interior nodes up to the node's own terms (path constraints, active bounds)
-and give the transversality conditions at the ends.  For the trapezoidal rule this is the
+and give the transversality conditions at the ends; an interior node's costate is their mean
+weighted by the interval lengths (:func:`node_costates`).  For the trapezoidal rule this is the
 staggered adjoint of Hager (2000, Numer. Math. 87) and is O(h^2); for Hermite–Simpson
 (Lobatto IIIA, adjoint Lobatto IIIB) it is measured to be O(h^4) at the nodes in
 ``tests/test_orders.py``.  The Hamiltonian is ``H = phi_q' L + lambda' f``.
@@ -58,8 +59,10 @@ def _check_mesh(mesh, nodes: int | None) -> np.ndarray:
     tau = np.asarray(mesh, dtype=float).ravel()
     if tau.size < 2 or not np.all(np.isfinite(tau)):
         raise DefinitionError("mesh must be at least two finite normalised times")
-    if not np.all(np.diff(tau) > 0):
-        raise DefinitionError("mesh must be strictly increasing")
+    steps = np.diff(tau)
+    if np.any(steps < 0) or steps[0] == 0 or steps[-1] == 0 or np.any((steps[:-1] == 0) & (steps[1:] == 0)):
+        raise DefinitionError("mesh must be increasing; a time may be listed twice (a control jump, as mesh "
+                              "refinement places at a bang-bang switch) but not three times, nor at either end")
     if nodes is not None and nodes != tau.size:
         raise DefinitionError(f"nodes={nodes} disagrees with the mesh of {tau.size} points")
     return (tau - tau[0]) / (tau[-1] - tau[0])
@@ -70,6 +73,8 @@ class LocalCollocation(Transcription):
 
     mesh_arguments: ClassVar[tuple[str, ...]] = ("nodes", "mesh")
     default_mesh: ClassVar[dict] = {"nodes": 50}
+    #: the mesh refinement strategy (:mod:`octrans.refinement`): h refinement
+    refinement: ClassVar[str] = "h"
     #: whether interval midpoint states and controls are NLP variables
     midpoint_variables: ClassVar[bool] = False
     #: defect rows per interval, in units of the states: "x" (one block) or "xx" (two blocks)
@@ -87,7 +92,13 @@ class LocalCollocation(Transcription):
         return f"{type(self).__name__}(nodes={self.nodes})"
 
     def describe(self) -> str:
-        return f"{self.name}, {self.nodes} nodes"
+        jumps = int(np.count_nonzero(np.diff(self.tau) == 0))
+        return f"{self.name}, {self.nodes} nodes" + (f" ({jumps} control jumps)" if jumps else "")
+
+    @property
+    def mesh_size(self) -> int:
+        """Nodes of the mesh."""
+        return self.nodes
 
     # -- scheme definition --------------------------------------------------------
     def interval_function(self, ocp: OCP) -> ca.Function:
@@ -242,7 +253,7 @@ class LocalCollocation(Transcription):
             lam = np.empty((nx, N))
             lam[:, 0] = lam_plus[:, 0]
             lam[:, -1] = lam_minus[:, -1]
-            lam[:, 1:-1] = 0.5 * (lam_plus[:, 1:] + lam_minus[:, :-1])
+            lam[:, 1:-1] = node_costates(lam_minus[:, :-1], lam_plus[:, 1:], H[:-1], H[1:])
             costates = lam
             L_nodes = np.asarray(ocp.L.map(N)(X, U, np.repeat(P[:, None], N, axis=1), T[None, :])) if ocp.nq else np.zeros((0, N))
             hamiltonian = phi_q @ L_nodes + np.sum(lam * f_nodes, axis=0)
@@ -273,6 +284,18 @@ class LocalCollocation(Transcription):
         phi = ca.SX.sym("phi", ocp.nq)
         lag = ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)
         return ca.Function("dl", ins + [mu, phi], [ca.gradient(lag, ins[0]), ca.gradient(lag, ins[2])])
+
+
+def node_costates(lam_minus, lam_plus, h_left, h_right) -> np.ndarray:
+    """Costates at interior nodes: the mean of the left interval's ``lambda^-`` and the right
+    one's ``lambda^+`` weighted by the interval lengths.  That is the costate for which
+    ``H_u = 0`` holds at the node under the trapezoidal rule, whose stationarity in ``u_k`` is
+    ``h_{k-1} H_u(lambda^-) + h_k H_u(lambda^+) = 0`` (the plain mean is O(h_k - h_{k-1}) off
+    on a non-uniform mesh); at a repeated node (a control jump) it is the side of nonzero length.
+    """
+    w = h_left + h_right
+    w = np.where(w > 0, w, 1.0)
+    return (lam_minus * h_left + lam_plus * h_right) / w
 
 
 def interval_index(t_nodes: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -284,6 +284,8 @@ class LegendrePseudospectral(Transcription):
     #: the node family, an argument of :func:`segment_rule`
     kind: ClassVar[str] = ""
     min_degree: ClassVar[int] = 1
+    #: the mesh refinement strategy (:mod:`octrans.refinement`): ph refinement
+    refinement: ClassVar[str] = "ph"
 
     def __init__(self, segments: int | None = None, degree: int | Sequence[int] | None = None, breaks=None):
         if segments is not None:
@@ -314,6 +316,11 @@ class LegendrePseudospectral(Transcription):
         self.breaks = b if breaks is not None else np.linspace(0.0, 1.0, segments + 1)
         self.uniform = breaks is None
         self._build_mesh()
+
+    @property
+    def mesh_size(self) -> int:
+        """State support points of the mesh."""
+        return int(self.index.n_support)
 
     @property
     def degree(self) -> int | tuple[int, ...]:

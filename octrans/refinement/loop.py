@@ -1,0 +1,156 @@
+"""The refinement loop: solve, estimate, refine, warm-start the next mesh, until the tolerance.
+
+Each mesh is solved from the previous mesh's solution (interpolated onto the new mesh); the
+error estimate of :mod:`.error` is raised, at the interval of each bang-bang switch, to the
+error the switch's misplacement causes (:func:`.switches.switch_errors`).  A refinement that
+does not reach the tolerance within ``max_mesh_iterations`` meshes or ``max_nodes`` returns
+its last solution with status ``optimal_inaccurate`` and the reached estimate in the message.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..status import Status
+from .error import ErrorEstimate, estimate_error
+from .local import HMesh, refine_h
+from .pseudospectral import PSMesh, legendre_decay, refine_ph
+from .switches import Switch, find_switches, switch_errors
+
+#: GPOPS-II's default limit on mesh iterations (``mesh.maxiterations = 10``)
+MAX_MESH_ITERATIONS = 10
+#: the largest mesh (nodes, or pseudospectral points) a refinement may build by default
+MAX_NODES = 20000
+
+
+@dataclass(frozen=True)
+class MeshRecord:
+    """One mesh of a refinement: its description and size (nodes or points), the maximum and
+    mean error estimate, the objective, the solver's iterations and wall time (s), the status
+    and the number of control switches placed in the mesh."""
+
+    mesh: str
+    size: int
+    max_error: float
+    mean_error: float
+    objective: float
+    iterations: int
+    wall_time: float
+    status: str
+    switches: int
+
+
+class HStrategy:
+    """h refinement of a local scheme (:mod:`.local`)."""
+
+    def __init__(self, scheme):
+        self.cls, self.order = type(scheme), int(scheme.order or 2)
+        self.mesh = HMesh.start(scheme.tau)
+
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps)
+        return self.cls(mesh=self.mesh.tau)
+
+    def jumps(self) -> np.ndarray:
+        tau = self.mesh.tau
+        return tau[:-1][np.diff(tau) == 0]
+
+
+class PHStrategy:
+    """ph refinement of a pseudospectral scheme (:mod:`.pseudospectral`)."""
+
+    def __init__(self, scheme):
+        self.cls = type(scheme)
+        self.mesh = PSMesh(np.asarray(scheme.breaks, dtype=float), np.asarray(scheme.degrees, dtype=int))
+        self.pinned = np.zeros(0)
+
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+        decay = legendre_decay(solution, estimate.edges, self.mesh.degrees)
+        self.mesh, self.pinned = refine_ph(self.mesh, estimate.values, decay, tolerance, jumps, self.pinned)
+        return self.cls(degree=[int(d) for d in self.mesh.degrees], breaks=self.mesh.breaks)
+
+    def jumps(self) -> np.ndarray:
+        return self.pinned
+
+
+STRATEGIES = {"h": HStrategy, "ph": PHStrategy}
+
+
+def assess(solution, ocp, placed: np.ndarray) -> tuple[ErrorEstimate, list[Switch]]:
+    """The error estimate with each switch's misplacement error added at its interval."""
+    est = estimate_error(solution, ocp)
+    switches = find_switches(solution, ocp)
+    if not switches:
+        return est, switches
+    span = solution.tf - solution.t0
+    errs = switch_errors(switches, solution.t0 + span * placed, solution, ocp)
+    values = est.values.copy()
+    for s, e in zip(switches, errs):
+        k = int(np.clip(np.searchsorted(est.edges, s.t, side="right") - 1, 0, values.size - 1))
+        values[k] = max(values[k], e)
+    return ErrorEstimate(est.edges, values, est.per_state, est.state_names), switches
+
+
+def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
+           max_mesh_iterations: int = MAX_MESH_ITERATIONS, max_nodes: int = MAX_NODES):
+    """Refine from ``scheme``'s mesh until the error estimate is below ``tolerance``.
+
+    ``solve_on(scheme, guess)`` solves one mesh and returns its Solution.  The result is the last
+    mesh's Solution with ``error_estimate`` and ``mesh_history`` set.
+    """
+    strategy = STRATEGIES[scheme.refinement](scheme)
+    history: list[MeshRecord] = []
+    t_start = time.perf_counter()
+    sol, last_good, reason = solve_on(scheme, guess), None, ""
+    for it in range(max_mesh_iterations):
+        if not sol.success:
+            reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
+            break
+        est, switches = assess(sol, ocp, strategy.jumps())
+        sol._error_estimate = est
+        last_good = sol
+        history.append(_record(scheme, sol, est, strategy.jumps().size))
+        if est.max <= tolerance:
+            break
+        if it == max_mesh_iterations - 1:
+            reason = f"max_mesh_iterations={max_mesh_iterations} reached"
+            break
+        span = sol.tf - sol.t0
+        jumps = np.array([(s.t - sol.t0) / span for s in switches])
+        next_scheme = strategy.next(sol, est, tolerance, jumps)
+        size = _mesh_size(next_scheme)
+        if size > max_nodes:
+            reason = f"the next mesh would have {size} points, more than max_nodes={max_nodes}"
+            break
+        scheme = next_scheme
+        sol = solve_on(scheme, sol)
+    final = last_good if last_good is not None else sol
+    final.metadata["mesh_history"] = [asdict(r) for r in history]
+    final.stats["refinement_time"] = time.perf_counter() - t_start
+    if last_good is None:
+        return final
+    reached = final.error_estimate.max
+    if reached > tolerance or final is not sol:
+        final.status = Status.OPTIMAL_INACCURATE
+        final.success = True
+        final.message = (f"mesh refinement stopped at an error estimate of {reached:.3g} > tolerance "
+                         f"{tolerance:.3g} ({reason or 'a later mesh failed'}); this is the last solved mesh. "
+                         "Raise max_mesh_iterations= or max_nodes=, or start from a finer mesh.")
+    else:
+        final.message = f"{final.message}; mesh refined to an error estimate of {reached:.3g} <= {tolerance:.3g}"
+    return final
+
+
+def _mesh_size(scheme) -> int:
+    return int(scheme.mesh_size)
+
+
+def _record(scheme, sol, est: ErrorEstimate, switches: int) -> MeshRecord:
+    return MeshRecord(
+        mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
+        objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
+        wall_time=float(sol.stats.get("wall_time", 0.0)), status=sol.status.value, switches=switches,
+    )

@@ -1,0 +1,134 @@
+"""ph refinement of the pseudospectral schemes.
+
+Patterson, Hager & Rao, *Optim. Control Appl. Meth.* 36 (2015) 398-421 (the ph method of
+GPOPS-II): a segment of degree ``N`` whose error ``e`` exceeds the tolerance needs
+``P = ceil(log(e / tol) / log N)`` more points (their eq. (29)); it gets them if the solution is
+smooth there and ``N + P <= MAX_DEGREE``, else it is divided into
+``max(ceil((N + P) / MIN_DEGREE), 2)`` equal segments of degree ``MIN_DEGREE`` (eq. (31)).
+Smoothness is judged by the decay of the state's Legendre coefficients (Liu, Hager & Rao,
+*J. Franklin Inst.* 355 (2018) 4439-4472): ``|a_n| ~ exp(-sigma n)`` with ``sigma >=
+SMOOTH_DECAY``.  Two neighbours both far below the tolerance are merged.  A break is moved (or
+added) at each control switch.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..nodes import legendre_gauss
+
+#: degree limits of a segment (Patterson, Hager & Rao 2015, Sec. 5: N_min = 3, N_max = 10 is
+#: their setting for most examples)
+MIN_DEGREE = 3
+MAX_DEGREE = 10
+#: Legendre coefficients decaying at least this fast (per degree, natural log) mark a smooth
+#: segment (Liu, Hager & Rao 2018 use a decay-rate threshold of this size)
+SMOOTH_DECAY = 1.0
+#: two segments merge when, merged, their error would stay this far below the tolerance
+MERGE_MARGIN = 0.01
+#: a break closer than this fraction of its segment to a new switch is moved onto it
+MOVE_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class PSMesh:
+    """Normalised segment ``breaks`` and the ``degrees`` of the segments."""
+
+    breaks: np.ndarray
+    degrees: np.ndarray
+
+
+def legendre_decay(solution, edges: np.ndarray, degrees: np.ndarray) -> np.ndarray:
+    """The decay rate ``sigma`` of the Legendre coefficients of the states on each segment (the
+    slowest state; ``inf`` where the coefficients vanish)."""
+    scheme = solution._scheme()
+    out = np.full(edges.size - 1, np.inf)
+    for k in range(edges.size - 1):
+        n = int(degrees[k]) + 1
+        g, w = legendre_gauss(n + 1)
+        t = edges[k] + 0.5 * (edges[k + 1] - edges[k]) * (g + 1.0)
+        X, _ = scheme.dense_output(solution.dense, t)
+        V = np.polynomial.legendre.legvander(g, n)                       # (n+1, n+1)
+        a = (X * w) @ V * (2 * np.arange(n + 1) + 1) / 2.0              # (nx, n+1)
+        big = np.max(np.abs(a), axis=1, keepdims=True)
+        rel = np.abs(a[:, 1:]) / np.maximum(big, 1e-300)
+        for row in rel:
+            keep = row > 1e-14
+            if np.count_nonzero(keep) < 2:
+                continue
+            m = np.arange(1, n + 1)[keep]
+            slope = np.polyfit(m, np.log(row[keep]), 1)[0]
+            out[k] = min(out[k], -slope)
+    return out
+
+
+def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: float,
+              switches: np.ndarray, pinned: np.ndarray) -> tuple[PSMesh, np.ndarray]:
+    """The next mesh and its pinned (switch) breaks; ``pinned`` are the current mesh's."""
+    breaks, degrees = [mesh.breaks[0]], []
+    for k in range(errors.size):
+        a, b, N = mesh.breaks[k], mesh.breaks[k + 1], int(mesh.degrees[k])
+        if errors[k] <= tolerance:
+            breaks.append(b)
+            degrees.append(N)
+            continue
+        P = int(np.ceil(np.log(errors[k] / tolerance) / np.log(max(N, 2))))
+        if decay[k] >= SMOOTH_DECAY and N + P <= MAX_DEGREE:
+            breaks.append(b)
+            degrees.append(N + P)
+        else:
+            B = max(int(np.ceil((N + P) / MIN_DEGREE)), 2)
+            breaks.extend(np.linspace(a, b, B + 1)[1:])
+            degrees.extend([MIN_DEGREE] * B)
+    new = PSMesh(np.array(breaks), np.array(degrees, dtype=int))
+    new = _merge(new, _errors_on(mesh, errors, new), tolerance, pinned)
+    return place_switches(new, switches, pinned)
+
+
+def _errors_on(old: PSMesh, errors: np.ndarray, new: PSMesh) -> np.ndarray:
+    """The old error of the segment holding each new segment, 0 for refined ones (never merged)."""
+    mid = 0.5 * (new.breaks[:-1] + new.breaks[1:])
+    k = np.clip(np.searchsorted(old.breaks, mid, side="right") - 1, 0, errors.size - 1)
+    return np.where(errors[k] > 0, errors[k], 0.0)
+
+
+def _merge(mesh: PSMesh, errors: np.ndarray, tolerance: float, pinned: np.ndarray) -> PSMesh:
+    """Merge neighbours whose errors times ``2^(N+1)`` stay below ``MERGE_MARGIN tol``; a pinned
+    break stays."""
+    b, d = list(mesh.breaks), list(mesh.degrees)
+    e = list(errors)
+    k = 0
+    while k < len(d) - 1:
+        N = max(d[k], d[k + 1])
+        if (not np.any(np.isclose(b[k + 1], pinned, rtol=0, atol=1e-12))
+                and max(e[k], e[k + 1]) * 2.0 ** (N + 1) < MERGE_MARGIN * tolerance):
+            del b[k + 1]
+            d[k:k + 2] = [N]
+            e[k:k + 2] = [max(e[k], e[k + 1]) * 2.0 ** (N + 1)]
+        k += 1
+    return PSMesh(np.array(b), np.array(d, dtype=int))
+
+
+def place_switches(mesh: PSMesh, switches: np.ndarray, pinned: np.ndarray) -> tuple[PSMesh, np.ndarray]:
+    """Breaks at the ``switches`` (normalised): the nearest pinned break within its two segments
+    is moved there, else a break within ``MOVE_FRACTION`` of the segment, else the segment is
+    split (both parts keep its degree)."""
+    b, d = list(mesh.breaks), list(mesh.degrees)
+    pins = [p for p in np.asarray(pinned, dtype=float)]
+    placed = []
+    for s in np.sort(np.asarray(switches, dtype=float)):
+        if not b[0] < s < b[-1]:
+            continue
+        k = int(np.clip(np.searchsorted(b, s) - 1, 0, len(d) - 1))
+        cand = [i for i in (k, k + 1) if 0 < i < len(b) - 1 and not any(np.isclose(b[i], placed, atol=1e-12))]
+        pinned_cand = [i for i in cand if any(np.isclose(b[i], pins, atol=1e-12))]
+        near = [i for i in cand if abs(b[i] - s) < MOVE_FRACTION * (b[k + 1] - b[k])]
+        choice = (pinned_cand or near or [None])[0]
+        if choice is not None and b[choice - 1] < s < b[choice + 1]:
+            b[choice] = s
+        else:
+            b.insert(k + 1, s)
+            d.insert(k + 1, d[k])
+        placed.append(s)
+    return PSMesh(np.array(b), np.array(d, dtype=int)), np.array(placed)

@@ -1,0 +1,141 @@
+"""Bang-bang switches of the controls, located from the switching function or the control.
+
+A switch is a run of nodes at one bound of a control followed, after at most
+:data:`MAX_TRANSITION` nodes strictly inside, by a run at the other bound; a longer interior
+run is a singular or smooth arc, never a switch.  Where the Hamiltonian is linear in that
+control its switching function ``sigma = H_u`` (from the costate estimates) changes sign at
+the switch: the switch time is the zero of ``sigma`` interpolated linearly between the nodes
+where it changes sign (Agamawi, Hager & Rao, arXiv:1905.11895, Sec. 3); elsewhere, or when
+``sigma`` does not change sign there, the time where the interpolated control crosses the
+middle of its bounds.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+#: a control within this fraction of its range from a bound is at the bound
+BOUND_FRACTION = 1e-3
+#: at most this many nodes strictly inside the bounds between two bang arcs (a switch smeared
+#: over the mesh); a longer interior run is an arc of its own
+MAX_TRANSITION = 3
+#: nodes on each side of a transition through which the switching function is fitted
+FIT_NODES = 2
+#: a control is bang-bang only where ``|H_uu|`` is below this fraction of ``|H_u|``'s range
+LINEARITY = 1e-8
+
+
+@dataclass(frozen=True)
+class Switch:
+    """A switch of ``control`` at time ``t`` (user time), found by ``source`` ("switching
+    function" or "control"), from ``before`` to ``after`` (the bounds' values)."""
+
+    control: str
+    t: float
+    source: str
+    before: float
+    after: float
+
+
+def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
+    """``H_u`` (nu x N) and ``H_uu``'s diagonal at the nodes; None without costates."""
+    if not solution.costates or not ocp.nu:
+        return None
+    x, u, p, t = (ca.SX.sym(n, k) for n, k in (("x", ocp.nx), ("u", ocp.nu), ("p", ocp.np), ("t", 1)))
+    lam, phi = ca.SX.sym("lam", ocp.nx), ca.SX.sym("phi", ocp.nq)
+    H = ca.dot(lam, ocp.f(x, u, p, t)) + (ca.dot(phi, ocp.L(x, u, p, t)) if ocp.nq else 0)
+    Hu = ca.gradient(H, u)
+    fn = ca.Function("switching", [x, u, p, t, lam, phi], [Hu, ca.diag(ca.jacobian(Hu, u))])
+    T = solution.t
+    n = T.size
+    X = np.vstack([solution.states[k] for k in ocp.state_names])
+    U = np.vstack([solution.controls[k] for k in ocp.control_names])
+    L = np.vstack([solution.costates[k] for k in ocp.state_names])
+    P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
+    phi_v = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)
+    sig, huu = fn.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], L, np.repeat(phi_v[:, None], n, axis=1))
+    return np.asarray(sig), np.asarray(huu)
+
+
+def _labels(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    tol = BOUND_FRACTION * (hi - lo)
+    return np.where(u <= lo + tol, -1, np.where(u >= hi - tol, 1, 0))
+
+
+def find_switches(solution, ocp) -> list[Switch]:
+    """The switches of every control bounded on both sides (see the module docstring)."""
+    T = solution.t
+    sf = _switching_function(solution, ocp)
+    out = []
+    for i, name in enumerate(ocp.control_names):
+        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            continue
+        u = solution.controls[name]
+        lab = _labels(u, lo, hi)
+        bang = np.flatnonzero(lab != 0)
+        linear = sf is not None and np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300))
+        for j0, j1 in zip(bang[:-1], bang[1:]):
+            if lab[j0] == lab[j1] or j1 - j0 - 1 > MAX_TRANSITION:
+                continue
+            t = _sigma_zero(T, sf[0][i], j0, j1) if linear else None
+            source = "switching function"
+            if t is None:
+                t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
+            out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi))
+    return out
+
+
+def _sigma_zero(T, sigma, j0, j1) -> float | None:
+    """The zero of the least-squares line through ``sigma`` at the last :data:`FIT_NODES`
+    nodes of the arc before the transition and the first of the arc after it.
+
+    A line through both sides rather than the sign change: with a control jump on the mesh
+    (a repeated node) the discrete ``sigma`` changes sign exactly there, wherever the jump
+    is, while the two arcs' values still point at the true switch."""
+    left = [k for k in range(j0, max(j0 - FIT_NODES, -1), -1)]
+    right = [k for k in range(j1, min(j1 + FIT_NODES, T.size))]
+    idx = np.array(sorted(set(left + right)))
+    if idx.size < 2 or np.ptp(T[idx]) == 0:
+        return None
+    slope, icpt = np.polyfit(T[idx] - T[j0], sigma[idx], 1)
+    if slope == 0:
+        return None
+    t = T[j0] - icpt / slope
+    return float(t) if T[idx[0]] <= t <= T[idx[-1]] else None
+
+
+def _control_crossing(T, u, j0, j1, middle) -> float:
+    for k in range(j0, j1):
+        a, b = u[k] - middle, u[k + 1] - middle
+        if a * b <= 0 and T[k + 1] > T[k] and a != b:
+            return float(T[k] + (T[k + 1] - T[k]) * a / (a - b))
+    return float(0.5 * (T[j0] + T[j1]))
+
+
+def switch_errors(switches: list[Switch], placed: np.ndarray, solution, ocp) -> np.ndarray:
+    """The state error each switch's misplacement causes: ``|t - t_placed| |f(u_after) -
+    f(u_before)|`` relative to ``1 + max |x|``, with ``t_placed`` the mesh's jump nearest ``t``
+    (no jump: the transition's width, the distance to the nearest node on either side)."""
+    T = solution.t
+    X = np.vstack([solution.states[k] for k in ocp.state_names])
+    scale = 1.0 + np.max(np.abs(X), axis=1)
+    P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
+    out = np.zeros(len(switches))
+    for n, s in enumerate(switches):
+        if placed.size:
+            dt = float(np.min(np.abs(placed - s.t)))
+        else:
+            k = int(np.clip(np.searchsorted(T, s.t) - 1, 0, T.size - 2))
+            dt = float(T[k + 1] - T[k])
+        vals = solution.interpolate(np.array([s.t]))
+        x = np.array([vals[k][0] for k in ocp.state_names])
+        u = np.array([vals[k][0] for k in ocp.control_names])
+        i = ocp.control_names.index(s.control)
+        ub, ua = u.copy(), u.copy()
+        ub[i], ua[i] = s.before, s.after
+        df = np.asarray(ocp.f(x, ua, P, s.t)).ravel() - np.asarray(ocp.f(x, ub, P, s.t)).ravel()
+        out[n] = dt * float(np.max(np.abs(df) / scale))
+    return out
