@@ -158,7 +158,7 @@ def solve(
 
 def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes) -> None:
     if isinstance(tolerance, bool) or not isinstance(tolerance, numbers.Real):
-        raise DefinitionTypeError(f"tolerance must be a positive number (e.g. 1e-6), got {tolerance!r}")
+        raise DefinitionError(f"tolerance must be a positive number (e.g. 1e-6), got {tolerance!r}")
     if not math.isfinite(tolerance) or tolerance <= 0:
         raise DefinitionError(f"tolerance must be a positive finite number (e.g. 1e-6), got {tolerance!r}")
     for name, value in (("max_mesh_iterations", max_mesh_iterations), ("max_nodes", max_nodes)):

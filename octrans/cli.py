@@ -53,10 +53,15 @@ def cmd_solve(args) -> int:
     if args.degree is not None:
         mesh["degree"] = args.degree
     print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
+    if args.tolerance is not None:
+        mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
     sol = api.solve(problem, transcription=args.transcription, solver=args.solver,
                     solver_options=dict(args.option or []), verbose=not args.quiet, **mesh)
     sys.stdout.flush()
     print()
+    if sol.mesh_history:
+        print(mesh_table(sol))
+        print()
     print(sol.summary())
     if sol.success:
         print(f"verify         {sol.verify().summary()}")
@@ -68,7 +73,26 @@ def cmd_solve(args) -> int:
         sol.save(out / f"{args.problem}.npz")
         plot_solution(sol, out / f"{args.problem}.png")
         print(f"wrote {out / (args.problem + '.npz')} and {out / (args.problem + '.png')}")
+    if args.plot:
+        if not sol.mesh_history:
+            print("--plot shows a refinement: give --tolerance too", file=sys.stderr)
+        else:
+            from .plotting import plot_refinement
+
+            path = Path(args.out or ".") / f"{args.problem}-refinement.png"
+            plot_refinement(sol, path)
+            print(f"wrote {path}")
     return 0 if sol.success else 1
+
+
+def mesh_table(sol) -> str:
+    """One line per mesh of a refinement."""
+    lines = [f"{'mesh':>4s} {'points':>7s} {'max error':>10s} {'mean error':>10s} {'objective':>18s} "
+             f"{'iter':>5s} {'time (s)':>9s} {'switches':>8s}"]
+    for i, r in enumerate(sol.mesh_history, 1):
+        lines.append(f"{i:4d} {r.size:7d} {r.max_error:10.2e} {r.mean_error:10.2e} {r.objective:18.12g} "
+                     f"{r.iterations:5d} {r.wall_time:9.3f} {r.switches:8d}")
+    return "\n".join(lines)
 
 
 def cmd_reproduce(args) -> int:
@@ -100,6 +124,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--param", "-p", type=_param, action="append", help="problem parameter NAME=VALUE")
     p.add_argument("--out", "-o", default=None, help="folder for the solution file and a figure")
     p.add_argument("--quiet", "-q", action="store_true", help="no line per iteration")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="refine the mesh until the relative error estimate is below this (e.g. 1e-6)")
+    p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes a refinement may solve")
+    p.add_argument("--plot", action="store_true",
+                   help="with --tolerance: a figure of mesh density and error estimate per mesh")
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("reproduce", help="the seed paper's four tether cases, table and figures")
     p.add_argument("--out", "-o", default="octrans-output/reproduce")

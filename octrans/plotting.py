@@ -43,3 +43,36 @@ def plot_solution(solution, path=None, *, names: Sequence[str] | None = None, ti
         fig.savefig(path, dpi=120)
         plt.close(fig)
     return fig
+
+
+def plot_refinement(solution, path=None):
+    """Mesh density and error estimate per mesh of a refinement against time
+    (``oc.solve(..., tolerance=)``): the interval boundaries of each mesh as ticks, and each
+    mesh's estimate per interval as a step line; saved to ``path`` if given."""
+    plt = _pyplot()
+    history = solution.mesh_history
+    if not history:
+        raise ValueError("plot_refinement needs a solution of oc.solve(..., tolerance=): its mesh_history is empty")
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    colors = plt.cm.viridis(np.linspace(0.0, 0.9, len(history)))
+    for i, (rec, c) in enumerate(zip(history, colors)):
+        edges = np.asarray(rec.edges)
+        top.plot(edges, np.full(edges.size, i + 1), "|", color=c, ms=8)
+        err = np.maximum(np.asarray(rec.errors), 1e-17)
+        bottom.step(edges, np.r_[err, err[-1:]], where="post", color=c, lw=1.1,
+                    label=f"mesh {i + 1}: {rec.size} points, max {rec.max_error:.1e}")
+    top.set_ylabel("mesh")
+    top.set_yticks(range(1, len(history) + 1))
+    top.set_title(f"{solution.problem_name}: {solution.transcription} refinement")
+    bottom.set_yscale("log")
+    bottom.set_ylabel("error estimate")
+    bottom.set_xlabel("t")
+    bottom.legend(fontsize=7, loc="best")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig

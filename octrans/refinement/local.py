@@ -52,6 +52,18 @@ def interval_orders(mesh: HMesh, errors: np.ndarray, order: int) -> np.ndarray:
     return np.clip(q, 1.0, float(order))
 
 
+def refine_uniform(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray) -> HMesh:
+    """The next mesh of a scheme that needs uniform meshes: ``N (eps / (SAFETY tol))^(1/p)``
+    equal intervals (more than ``N``, at most ``1 + MAX_POINTS_ADDED`` times ``N``), plus the jumps."""
+    n = int(np.count_nonzero(np.diff(mesh.tau) > 0))
+    worst = float(np.max(errors)) if errors.size else 0.0
+    factor = (worst / (SAFETY * tolerance)) ** (1.0 / order) if worst > 0 else 1.0
+    n_new = int(np.clip(np.ceil(n * factor), n + 1, n * (1 + MAX_POINTS_ADDED)))
+    tau_new = place_jumps(np.linspace(mesh.tau[0], mesh.tau[-1], n_new + 1), jumps)
+    parent, added = _lineage(mesh.tau, errors, tau_new)
+    return HMesh(tau_new, parent, added)
+
+
 def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray) -> HMesh:
     """The next mesh: points added where ``errors > tolerance``, removed where far below, and a
     repeated node (a control jump) at each of the normalised times ``jumps``."""

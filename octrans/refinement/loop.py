@@ -16,7 +16,7 @@ import numpy as np
 
 from ..status import Status
 from .error import ErrorEstimate, estimate_error
-from .local import HMesh, refine_h
+from .local import HMesh, refine_h, refine_uniform
 from .pseudospectral import PSMesh, legendre_decay, refine_ph
 from .switches import Switch, find_switches, switch_errors
 
@@ -41,6 +41,9 @@ class MeshRecord:
     wall_time: float
     status: str
     switches: int
+    #: the interval boundaries (user time) and the error estimate on each, for figures
+    edges: tuple = ()
+    errors: tuple = ()
 
 
 class HStrategy:
@@ -49,9 +52,10 @@ class HStrategy:
     def __init__(self, scheme):
         self.cls, self.order = type(scheme), int(scheme.order or 2)
         self.mesh = HMesh.start(scheme.tau)
+        self.rule = refine_uniform if scheme.uniform_refinement else refine_h
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
-        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps)
+        self.mesh = self.rule(self.mesh, estimate.values, tolerance, self.order, jumps)
         return self.cls(mesh=self.mesh.tau)
 
     def jumps(self) -> np.ndarray:
@@ -153,4 +157,5 @@ def _record(scheme, sol, est: ErrorEstimate, switches: int) -> MeshRecord:
         mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
         objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
         wall_time=float(sol.stats.get("wall_time", 0.0)), status=sol.status.value, switches=switches,
+        edges=tuple(map(float, est.edges)), errors=tuple(map(float, est.values)),
     )

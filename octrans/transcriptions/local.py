@@ -75,6 +75,8 @@ class LocalCollocation(Transcription):
     default_mesh: ClassVar[dict] = {"nodes": 50}
     #: the mesh refinement strategy (:mod:`octrans.refinement`): h refinement
     refinement: ClassVar[str] = "h"
+    #: refine by uniform meshes (a scheme inconsistent where the spacing changes)
+    uniform_refinement: ClassVar[bool] = False
     #: whether interval midpoint states and controls are NLP variables
     midpoint_variables: ClassVar[bool] = False
     #: defect rows per interval, in units of the states: "x" (one block) or "xx" (two blocks)

@@ -18,6 +18,10 @@ class Trapezoidal(LocalCollocation):
     name = "trapezoidal"
     order = 2
     state_degree = 2
+    #: the node control is O(h_k - h_{k-1}) off where the spacing changes (the stationarity in
+    #: u_k weights its two intervals by length): locally refined meshes stall at the grading
+    #: front (linear-quadratic problem: 5e-5 to 2e-5 over ten meshes), so it refines uniformly
+    uniform_refinement = True
     description = "trapezoidal collocation, controls and states at the nodes"
 
     def interval_function(self, ocp: OCP) -> ca.Function:

@@ -304,6 +304,46 @@ def parameter_fit() -> oc.Problem:
 
 
 # ----------------------------------------------------------------------------------------
+# 8. a hard case for mesh refinement
+# ----------------------------------------------------------------------------------------
+
+
+def hypersensitive(final_time: float = 10000.0, x0: float = 1.5, xf: float = 1.0) -> oc.Problem:
+    r"""The hypersensitive problem (Rao & Mease, *Optim. Control Appl. Meth.* 21 (2000) 1-19):
+
+    ::
+
+        min 1/2 int_0^T (x**2 + u**2) dt,   x' = -x**3 + u,   x(0) = 1.5,  x(T) = 1
+
+    For large ``T`` the solution is two boundary layers joined by ``x ~ 0``: the cost is that
+    of the infinite-horizon problems from ``x0`` to 0 and from 0 to ``xf`` (exponentially
+    accurate, the linearisation at 0 decays as ``e^{-t}``).  Their Hamilton-Jacobi-Bellman
+    equations ``x**2/2 - V'**2/2 -+ V' x**3 = 0`` give ``V' = -+x**3 + x sqrt(x**4 + 1)``, so
+
+        ``J = V(x0) + W(xf)``,  ``V(a) = -a**4/4 + g(a)``,  ``W(b) = b**4/4 + g(b)``,
+        ``g(a) = (a**2 sqrt(a**4 + 1) + asinh(a**2)) / 4``
+
+    (:func:`hypersensitive_optimum`: 1.33080690494 for the standard data).
+    """
+    p = oc.Problem("hypersensitive")
+    p.description = "hypersensitive boundary layers (Rao & Mease 2000), T = 10000"
+    x = p.state("x", initial=x0, final=xf, guess=(x0, xf))
+    u = p.control("u", guess=0.0)
+    p.final_time(final_time)
+    p.dynamics({x: -x**3 + u})
+    p.minimize(p.integral(0.5 * (x**2 + u**2)))
+    return p
+
+
+def hypersensitive_optimum(x0: float = 1.5, xf: float = 1.0) -> float:
+    """The large-horizon optimum of :func:`hypersensitive` (derivation in its docstring)."""
+    def g(a: float) -> float:
+        return (a**2 * math.sqrt(a**4 + 1.0) + math.asinh(a**2)) / 4.0
+
+    return -x0**4 / 4.0 + g(x0) + xf**4 / 4.0 + g(xf)
+
+
+# ----------------------------------------------------------------------------------------
 # the suite
 # ----------------------------------------------------------------------------------------
 
@@ -400,7 +440,20 @@ SUITE: dict[str, dict] = {
 }
 
 
+#: problems for mesh refinement only (no fixed mesh of sensible size solves them accurately)
+REFINEMENT_CASES = {
+    "hypersensitive": {
+        "factory": "octrans_textbook.suite:hypersensitive",
+        "reference": hypersensitive_optimum(),
+        "source": ("Rao & Mease 2000 (problem); J = V(1.5) + W(1) from the infinite-horizon HJB "
+                   "equations, derived in hypersensitive's docstring"),
+        "digits": 12,
+        "kind": "boundary-layers",
+    },
+}
+
+
 def relative_error(name: str, objective: float) -> float:
     """``|objective - reference| / |reference|`` for the suite problem ``name``."""
-    ref = SUITE[name]["reference"]
+    ref = {**SUITE, **REFINEMENT_CASES}[name]["reference"]
     return abs(objective - ref) / abs(ref)
