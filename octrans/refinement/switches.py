@@ -16,8 +16,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-#: a control within this fraction of its range from a bound is at the bound
-BOUND_FRACTION = 1e-3
+#: a control within this fraction of its range from a bound is at the bound: loose, because an
+#: interior-point solution stays off its bounds where the switching function is small (measured
+#: on the double integrator at 57 nodes: u = 0.979 and -0.964 at the nodes beside the switch)
+BOUND_FRACTION = 0.05
 #: at most this many nodes strictly inside the bounds between two bang arcs (a switch smeared
 #: over the mesh); a longer interior run is an arc of its own
 MAX_TRANSITION = 3

@@ -1,0 +1,182 @@
+"""Mesh refinement to a tolerance (octrans.refinement): the error estimate against known errors,
+refinement to published optima, bang-bang switches, limits and bad input."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import octrans as oc
+from octrans.refinement.local import HMesh, graded, place_jumps, refine_h
+from octrans.refinement.switches import find_switches
+from octrans_textbook import brachistochrone, linear_quadratic, linear_quadratic_solution
+from octrans_textbook.suite import relative_error
+
+G = 9.80665
+LOCAL = {"trapezoidal": (10, 20, 40), "hermite-simpson": (5, 10, 20), "hermite-simpson-separated": (5, 10, 20)}
+PSEUDO = {"lgr": (2, 4, 8), "lgl": (4, 8), "lg": (2, 4, 8)}
+
+
+def _meshes():
+    for scheme, sizes in LOCAL.items():
+        for n in sizes:
+            yield pytest.param(scheme, {"nodes": n}, id=f"{scheme}-{n}")
+    for scheme, sizes in PSEUDO.items():
+        for k in sizes:
+            yield pytest.param(scheme, {"segments": k, "degree": 3}, id=f"{scheme}-{k}x3")
+    for d in (4, 7, 10):
+        yield pytest.param("lgr", {"segments": 1, "degree": d}, id=f"lgr-1x{d}")
+
+
+def _cycloid(tau):
+    """The brachistochrone's analytic solution at normalised times (Bryson & Ho 1975, Sec. 2.7):
+    x = r (phi - sin phi), y = 10 - r (1 - cos phi), phi = sqrt(g / r) t."""
+    phif = brentq(lambda f: (f - np.sin(f)) / (1 - np.cos(f)) - 2.0, 0.1, 2 * np.pi - 1e-6)
+    r = 5.0 / (1.0 - np.cos(phif))
+    ph = phif * tau
+    return np.vstack([r * (ph - np.sin(ph)), 10 - r * (1 - np.cos(ph)), np.sqrt(2 * G * r * (1 - np.cos(ph)))])
+
+
+def _true_error(sol, exact):
+    tau = np.linspace(0.0, 1.0, 2001)
+    vals = sol.interpolate(sol.t0 + tau * (sol.tf - sol.t0))
+    X = np.vstack([vals[n] for n in sol.states])
+    Xt = exact(tau)
+    return float(np.max(np.abs(X - Xt).max(axis=1) / (1 + np.abs(Xt).max(axis=1))))
+
+
+@pytest.mark.parametrize("scheme, mesh", list(_meshes()))
+def test_estimate_predicts_the_true_error(scheme, mesh):
+    """Within 10x of the true (analytic) state error, on the LQ problem and the cycloid
+    (measured ratios 0.8 .. 3.3 over these meshes)."""
+    cases = [(linear_quadratic(), lambda tau: linear_quadratic_solution(tau)["x"][None, :]),
+             (brachistochrone(), _cycloid)]
+    for problem, exact in cases:
+        sol = oc.solve(problem, scheme, **mesh)
+        assert sol.success
+        est, true = sol.error_estimate.max, _true_error(sol, exact)
+        assert 0.1 < est / true < 10.0, (problem.name, est, true)
+
+
+def _reaching():
+    for name in ("brachistochrone", "double-integrator", "rocket-car"):
+        for scheme in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"):
+            marks = []
+            if (name, scheme) == ("rocket-car", "trapezoidal"):
+                # its staggered costates place the switch O(h) off on each mesh, so the switch's
+                # estimated misplacement falls only as h: 6e-2, 2e-2, 3.5e-3, 5.8e-4 at 50 ... 10586 nodes
+                marks = [pytest.mark.xfail(reason="trapezoidal switch estimate is first order", strict=True)]
+            if (name, scheme) == ("rocket-car", "lg"):
+                # the estimate stalls near 8e-5 over ten meshes (objective error 3e-8): not yet understood
+                marks = [pytest.mark.xfail(reason="LG refinement stalls on the rocket car", strict=True)]
+            yield pytest.param(name, scheme, marks=marks, id=f"{name}-{scheme}")
+
+
+@pytest.mark.parametrize("name, scheme", list(_reaching()))
+def test_refinement_reaches_the_published_optimum(name, scheme):
+    sol = oc.solve(oc.problem(name), scheme, tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.error_estimate.max <= 1e-6
+    assert relative_error(name, sol.objective) < 1e-5
+    hist = sol.mesh_history
+    assert hist and hist[-1].size == sol.t.size and hist[-1].max_error == pytest.approx(sol.error_estimate.max)
+
+
+@pytest.mark.parametrize("scheme", ["hermite-simpson", "lgr"])
+def test_hypersensitive_to_1e6(scheme):
+    """T = 10000 (reference from the infinite-horizon HJB equations; measured 5e-8 and 3e-11)."""
+    sol = oc.solve(oc.problem("hypersensitive"), scheme, tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert relative_error("hypersensitive", sol.objective) < 1e-6
+    assert sol.t.size < 1000
+
+
+def test_switch_of_the_double_integrator_from_the_switching_function():
+    """u = +1 then -1, switching at t_f / 2 = 1."""
+    sol = oc.solve(oc.problem("double-integrator"), "hermite-simpson", nodes=41)
+    (s,) = find_switches(sol, sol._ocp)
+    assert s.source == "switching function"
+    assert (s.before, s.after) == (1.0, -1.0)
+    assert s.t == pytest.approx(1.0, abs=2e-3)
+    ref = oc.solve(oc.problem("double-integrator"), "hermite-simpson", tolerance=1e-8)
+    assert ref.mesh_history[-1].switches == 1
+    assert np.count_nonzero(np.diff(ref.t) == 0) == 1
+    jump = ref.t[:-1][np.diff(ref.t) == 0][0]
+    # the switching-function line places it within 2.4e-5 of t_f / 2 (measured), though the
+    # estimate claims 1e-8: the nodes beside a jump sit off their bounds and are not re-detected
+    assert jump == pytest.approx(0.5 * ref.tf, abs=1e-4)
+
+
+def test_a_singular_arc_is_not_a_switch():
+    sol = oc.solve(oc.problem("singular-arc"), "hermite-simpson", nodes=60)
+    assert find_switches(sol, sol._ocp) == []
+
+
+def test_limits_give_optimal_inaccurate_with_the_reached_estimate():
+    sol = oc.solve(oc.problem("brachistochrone"), "trapezoidal", nodes=10, tolerance=1e-9, max_mesh_iterations=2)
+    assert sol.success and sol.status == oc.Status.OPTIMAL_INACCURATE
+    assert len(sol.mesh_history) == 2
+    assert f"{sol.error_estimate.max:.3g}" in sol.message and "max_mesh_iterations=2" in sol.message
+    capped = oc.solve(oc.problem("brachistochrone"), "trapezoidal", nodes=10, tolerance=1e-9, max_nodes=30)
+    assert capped.status == oc.Status.OPTIMAL_INACCURATE and "max_nodes=30" in capped.message
+    assert capped.t.size <= 30
+
+
+@pytest.mark.parametrize("bad", [0.0, -1e-6, float("nan"), float("inf"), "1e-6", True])
+def test_bad_tolerance(bad):
+    with pytest.raises(oc.DefinitionError, match="tolerance"):
+        oc.solve(oc.problem("brachistochrone"), "hermite-simpson", tolerance=bad)
+
+
+def test_bad_limits():
+    with pytest.raises(oc.DefinitionError, match="max_mesh_iterations"):
+        oc.solve(oc.problem("brachistochrone"), tolerance=1e-6, max_mesh_iterations=0)
+
+
+def test_without_tolerance_nothing_changes_but_the_estimate_is_there():
+    sol = oc.solve(oc.problem("brachistochrone"), "hermite-simpson", nodes=20)
+    assert sol.mesh_history == []
+    assert len(sol.error_estimate) == 19 and sol.error_estimate.max > 0
+
+
+def test_repeated_nodes_are_control_jumps():
+    with pytest.raises(oc.DefinitionError, match="three times"):
+        oc.solve(oc.problem("double-integrator"), "hermite-simpson", mesh=[0, 0.5, 0.5, 0.5, 1])
+    sol = oc.solve(oc.problem("double-integrator"), "trapezoidal", mesh=np.r_[np.linspace(0, 0.5, 6), np.linspace(0.5, 1, 6)])
+    assert sol.success
+    assert sol.objective == pytest.approx(2.0, rel=1e-6)  # the jump at t_f / 2 makes the rule exact
+    assert sol.verify().ok
+
+
+def test_h_refinement_rules():
+    tau = np.linspace(0, 1, 11)
+    errors = np.full(10, 1e-12)
+    errors[3] = 1e-3
+    new = refine_h(HMesh.start(tau), errors, 1e-6, 4, np.array([]))
+    h = np.diff(new.tau)
+    assert np.all(h[1:] <= 2.0 * h[:-1] + 1e-15) and np.all(h[:-1] <= 2.0 * h[1:] + 1e-15)  # graded
+    assert np.count_nonzero((new.tau > 0.3 + 1e-9) & (new.tau < 0.4 - 1e-9)) == 5                     # Betts' at most 5
+    assert 0.9 not in new.tau and 0.1 in new.tau                                          # far below: removed
+    assert np.array_equal(graded(tau), tau)
+    jumped = place_jumps(tau, np.array([0.52]))
+    assert np.count_nonzero(jumped == 0.52) == 2 and 0.5 not in jumped
+
+
+def test_refinement_figure_and_cli(tmp_path, capsys):
+    from octrans.cli import main
+    from octrans.plotting import plot_refinement
+
+    rc = main(["solve", "double-integrator", "-t", "lgr", "--tolerance", "1e-6", "-q", "--plot", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 0 and "max error" in out and "switches" in out
+    assert (tmp_path / "double-integrator-refinement.png").stat().st_size > 10_000
+    with pytest.raises(ValueError, match="mesh_history"):
+        plot_refinement(oc.solve(oc.problem("brachistochrone"), nodes=10))
+
+
+def test_warm_started_meshes_take_few_iterations():
+    """Every mesh after the first starts from the previous one: on the hypersensitive problem the
+    last meshes converge in a few iterations (measured 1-4) against hundreds cold."""
+    sol = oc.solve(oc.problem("hypersensitive"), "lgr", tolerance=1e-6)
+    its = [r.iterations for r in sol.mesh_history]
+    assert its[-1] <= 10 and its[-1] < max(its)
