@@ -15,6 +15,7 @@ nav:
       - LGR: transcriptions/lgr.md
       - LGL: transcriptions/lgl.md
       - LG: transcriptions/lg.md
+  - Mesh refinement: refinement.md
   - Solvers: solvers.md
   - The electrodynamic tether: tether.md
   - Pseudospectral schemes: pseudospectral.md
