@@ -1,0 +1,38 @@
+"""Every scheme x IPOPT with ``tolerance=`` on the published suite: status, objective error,
+estimate, final mesh size, meshes and time.
+
+    python benchmarks/refinement_table.py [TOL] [SCHEMES] [PROBLEMS]
+
+(comma-separated; defaults 1e-6, the six built-in schemes, the suite plus the hypersensitive
+problem).
+"""
+import importlib
+import sys
+import time
+
+import octrans as oc
+from octrans_textbook.suite import REFINEMENT_CASES, SUITE, relative_error
+
+SCHEMES = ["trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"]
+
+
+def main(argv):
+    tol = float(argv[0]) if argv else 1e-6
+    schemes = argv[1].split(",") if len(argv) > 1 else SCHEMES
+    cases = {**SUITE, **REFINEMENT_CASES}
+    names = argv[2].split(",") if len(argv) > 2 else list(cases)
+    print(f"| problem | scheme | status | objective error | estimate | points | meshes | time [s] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name in names:
+        mod, fn = cases[name]["factory"].split(":")
+        problem = getattr(importlib.import_module(mod), fn)()
+        for scheme in schemes:
+            t0 = time.perf_counter()
+            sol = oc.solve(problem, scheme, tolerance=tol)
+            dt = time.perf_counter() - t0
+            print(f"| {name} | {scheme} | {sol.status.value} | {relative_error(name, sol.objective):.1e} | "
+                  f"{sol.error_estimate.max:.1e} | {sol.t.size} | {len(sol.mesh_history)} | {dt:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
