@@ -38,6 +38,8 @@ EXTRA_POINTS = 4
 #: ``H`` counts as strictly convex in ``u`` where ``lambda_min(H_uu)`` exceeds this fraction
 #: of ``max(|H_uu|, |H_u|)``: a linear Hamiltonian gives exactly 0
 CONVEXITY = 1e-8
+#: a stationary control may exceed the interpolated one's path-constraint violation by this much
+PATH_SLACK = 1e-9
 #: an interval with this many nodes or more is a pseudospectral segment: polynomial costates
 POLY_NODES = 4
 
@@ -189,4 +191,8 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     if np.any(convex):
         step = np.linalg.solve(Huu[convex], Hu[:, convex].T[:, :, None])[:, :, 0].T
         out[:, convex] = np.clip(U[:, convex] - step, ocp.u_bounds[0][:, None], ocp.u_bounds[1][:, None])
+        # where the stationary point violates a path constraint the true control lies on that
+        # constraint: keep the interpolated one (shared capacity: sum u <= 1, estimate 1.4 otherwise)
+        infeasible = path_violation(ocp, X, out, P, t) > path_violation(ocp, X, U, P, t) + PATH_SLACK
+        out[:, infeasible] = U[:, infeasible]
     return out
