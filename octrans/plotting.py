@@ -16,6 +16,16 @@ def _pyplot():
     return plt
 
 
+def _finish(plt, fig, path):
+    """Lay out ``fig`` and, given a ``path``, save and close it."""
+    fig.tight_layout()
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
 def plot_solution(solution, path=None, *, names: Sequence[str] | None = None, title: str | None = None,
                   dense: int = 400):
     """States and controls against time, one panel each; saved to ``path`` if given."""
@@ -37,12 +47,7 @@ def plot_solution(solution, path=None, *, names: Sequence[str] | None = None, ti
     for ax in axes[-1]:
         ax.set_xlabel("t")
     fig.suptitle(title or f"{solution.problem_name}: {solution.transcription}, objective {solution.objective:.8g}")
-    fig.tight_layout()
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return _finish(plt, fig, path)
 
 
 def plot_refinement(solution, path=None):
@@ -70,9 +75,4 @@ def plot_refinement(solution, path=None):
     bottom.legend(fontsize=7, loc="best")
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return _finish(plt, fig, path)

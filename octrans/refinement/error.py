@@ -125,7 +125,7 @@ def path_violation(ocp, X, U, P, t) -> np.ndarray:
     return np.max(np.maximum(over, 0.0), axis=0)
 
 
-def _hamiltonian_derivatives(ocp) -> ca.Function:
+def hamiltonian_derivatives(ocp) -> ca.Function:
     """``(H_x, H_u, H_uu)`` of ``H = phi' L + lambda' f`` at ``(x, u, p, t, lambda, phi)``."""
     x, u, p, t = (ca.SX.sym(n, k) for n, k in (("x", ocp.nx), ("u", ocp.nu), ("p", ocp.np), ("t", 1)))
     lam, phi = ca.SX.sym("lam", ocp.nx), ca.SX.sym("phi", ocp.nq)
@@ -175,7 +175,7 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     if not ocp.nu or not solution.costates or any(np.any(~np.isfinite(v)) for v in solution.costates.values()):
         return U
     P = np.array([solution.parameters[n] for n in ocp.parameter_names], dtype=float)
-    dH = _hamiltonian_derivatives(ocp)
+    dH = hamiltonian_derivatives(ocp)
     lam_nodes, slopes = _costate_interpolant(solution, ocp, P, dH)
     lam = _costates_at(solution.t, lam_nodes, slopes, edges, t)
     phi = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)

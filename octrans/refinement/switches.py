@@ -13,8 +13,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
+
+from .error import hamiltonian_derivatives
 
 #: a control within this fraction of its range from a bound is at the bound: loose, because an
 #: interior-point solution stays off its bounds where the switching function is small (measured
@@ -45,11 +46,7 @@ def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
     """``H_u`` (nu x N) and ``H_uu``'s diagonal at the nodes; None without costates."""
     if not solution.costates or not ocp.nu:
         return None
-    x, u, p, t = (ca.SX.sym(n, k) for n, k in (("x", ocp.nx), ("u", ocp.nu), ("p", ocp.np), ("t", 1)))
-    lam, phi = ca.SX.sym("lam", ocp.nx), ca.SX.sym("phi", ocp.nq)
-    H = ca.dot(lam, ocp.f(x, u, p, t)) + (ca.dot(phi, ocp.L(x, u, p, t)) if ocp.nq else 0)
-    Hu = ca.gradient(H, u)
-    fn = ca.Function("switching", [x, u, p, t, lam, phi], [Hu, ca.diag(ca.jacobian(Hu, u))])
+    fn = hamiltonian_derivatives(ocp)
     T = solution.t
     n = T.size
     X = np.vstack([solution.states[k] for k in ocp.state_names])
@@ -57,8 +54,10 @@ def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
     L = np.vstack([solution.costates[k] for k in ocp.state_names])
     P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
     phi_v = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)
-    sig, huu = fn.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], L, np.repeat(phi_v[:, None], n, axis=1))
-    return np.asarray(sig), np.asarray(huu)
+    _, sig, huu = fn.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], L, np.repeat(phi_v[:, None], n, axis=1))
+    nu = ocp.nu
+    huu = np.asarray(huu).reshape(nu, n, nu)                     # H_uu's diagonal at each node
+    return np.asarray(sig), huu[np.arange(nu), :, np.arange(nu)]
 
 
 def _labels(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
