@@ -18,6 +18,7 @@ from .io import load
 from .problem import Problem
 from .solution import Solution
 from .status import Status
+from .sweeps import SweepError, SweepResult, sweep
 from .verify import PropagationCheck
 
 __all__ = [
@@ -30,6 +31,8 @@ __all__ = [
                      "SolutionFileError",
                      "SolveError",
                      "Status",
+                     "SweepError",
+                     "SweepResult",
                      "UnknownNameError",
                      "__version__",
                      "load",
@@ -37,5 +40,6 @@ __all__ = [
                      "problems",
                      "solve",
                      "solvers",
+                     "sweep",
                      "transcriptions",
 ]

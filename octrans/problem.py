@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -228,6 +228,33 @@ class Problem:
         self._objective: ca.SX | None = None
         self._sense = 1
         self.description = ""
+        #: the independently known optimal objective for these parameters, if any (with its source)
+        self.known_optimum: float | None = None
+        self.known_optimum_source = ""
+        self._reports: list[Callable[[Any], Mapping[str, Any]]] = []
+
+    # -- what a plugin reports about a solution ------------------------------------
+    def add_report(self, fn: Callable[[Any], Mapping[str, Any]]) -> Callable[[Any], Mapping[str, Any]]:
+        """Register ``fn(solution) -> {name: value}``: the problem's own figures of a solution.
+
+        ``octrans sweep``, ``compare`` and a plugin's commands put them beside the generic
+        columns (e.g. the tether's semimajor-axis change ``delta_a_km``).  Usable as a decorator.
+        """
+        if not callable(fn):
+            raise DefinitionTypeError(f"add_report() takes a function solution -> dict, got {fn!r}")
+        self._reports.append(fn)
+        return fn
+
+    def report(self, solution: Any) -> dict[str, Any]:
+        """The registered report values of ``solution``, one dict (later reports win on a clash)."""
+        values: dict[str, Any] = {}
+        for fn in self._reports:
+            out = fn(solution)
+            if not isinstance(out, Mapping):
+                raise DefinitionTypeError(f"report {getattr(fn, '__name__', fn)!r} of problem {self.name!r} "
+                                          f"must return a dict of values, got {type(out).__name__}")
+            values.update(out)
+        return values
 
     # -- declarations -------------------------------------------------------------
     def _declare(self, name: str, kind: str) -> None:

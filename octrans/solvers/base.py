@@ -48,6 +48,8 @@ class NLPSolver(ABC):
     description: ClassVar[str] = ""
     #: accepted options and their defaults
     options: ClassVar[dict[str, Any]] = {}
+    #: the option that limits a solve's wall time in seconds (a sweep's ``time_limit=``), if any
+    time_limit_option: ClassVar[str | None] = None
     #: native status -> Status
     STATUS_MAP: ClassVar[dict[str, Status]] = {}
 

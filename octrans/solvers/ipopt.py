@@ -50,6 +50,7 @@ class Ipopt(NLPSolver):
     description = "IPOPT interior point through CasADi, exact (structure-aware) Hessian"
     options: ClassVar[dict[str, Any]] = {"verbose": False, "tol": 1e-8, "max_iter": 3000, "casadi": {}}
     STATUS_MAP = STATUS_MAP
+    time_limit_option = "max_wall_time"
 
     def __init__(self, **options: Any):
         # IPOPT options are validated by IPOPT when the solver is built (see solve()).

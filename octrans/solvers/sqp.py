@@ -138,6 +138,7 @@ class SQP(NLPSolver):
         "face_step": True, "trust_radius": None, "fallback": True,
     }
     STATUS_MAP = STATUS_MAP
+    time_limit_option = "time_limit"
 
     def __init__(self, **options: Any):
         super().__init__(**options)

@@ -1,0 +1,77 @@
+"""Parameter sweeps and comparison grids: ``oc.sweep`` and ``octrans sweep``.
+
+A grid over a registered problem's parameters and the solve's settings (scheme, solver,
+mesh, ``tolerance=``), one solve per cell, run here, in local processes or on Dask
+distributed; each row is written to the output folder as it finishes, and a second run into
+the same folder runs only what is missing.  See ``docs/sweeps.md``.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .executors import SweepError, backend
+from .grid import SOLVE_AXES, Cell, Grid, parse_axis, parse_values
+from .run import SweepResult, execute
+from .store import ResultStore
+
+DEFAULT_OUT = "octrans-output/sweep"
+
+
+def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, out: str | Path = DEFAULT_OUT,
+          chain: str | None = None, jobs: int = 1, dask: str | None = None, scheduler: str | None = None,
+          time_limit: float | None = None, progress: bool = True, **fixed: Any) -> SweepResult:
+    """Solve ``problem`` on every combination of ``axes``; return the table of rows.
+
+    Parameters
+    ----------
+    problem : str
+        A registered problem's name (``oc.problems()``).
+    axes : dict
+        Name -> values, for any of the problem's parameters and ``transcription``, ``solver``,
+        ``nodes``, ``segments``, ``degree``, ``tolerance``; e.g.
+        ``{"current_max": [3.0, 3.5, 4.0], "maneuver": ["boost", "deboost"]}``.
+    **fixed
+        Values for every cell (``transcription="lgr"``, ``nodes=100``, ``librations=True``).
+    out : path
+        The folder of rows (``cells/``), solutions (``solutions/``) and ``results.csv``.  Cells
+        already finished there are not run again.
+    chain : str, optional
+        An ordered axis along which each solve starts from its neighbour's solution
+        (continuation); each line of the chain is one task, so it stays on one worker.
+    jobs : int
+        Local processes (default 1: in this process).
+    dask, scheduler : str, optional
+        ``dask="local:N"`` starts a Dask ``LocalCluster`` of N workers; ``scheduler="tcp://HOST:8786"``
+        runs on that cluster.  Both need the ``distributed`` extra.
+    time_limit : float, optional
+        Seconds per solve, passed to the solver's own limit (IPOPT ``max_wall_time``, the
+        SQP's ``time_limit``); a cell that hits it is a row with status ``time_limit``.
+    progress : bool
+        Draw a progress bar and print a summary.
+    """
+    grid = Grid(problem, axes, fixed)
+    _check_time_limit(time_limit)
+    if chain is not None and chain not in grid.axes:
+        raise SweepError(f"chain={chain!r} is not an axis of the sweep; its axes: {', '.join(grid.axes) or '(none)'}")
+    store = ResultStore(out)
+    run_on = backend(jobs=jobs, dask=dask, scheduler=scheduler)
+    try:
+        result = execute(grid, store, run_on, chain=chain, time_limit=time_limit, quiet=not progress)
+    finally:
+        run_on.close()
+    if progress:
+        print(result.summary(), flush=True)
+    return result
+
+
+def _check_time_limit(time_limit) -> None:
+    if time_limit is None:
+        return
+    if isinstance(time_limit, bool) or not isinstance(time_limit, int | float) or not time_limit > 0:
+        raise SweepError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+
+
+__all__ = ["sweep", "SweepResult", "SweepError", "Grid", "Cell", "ResultStore", "SOLVE_AXES", "parse_axis",
+           "parse_values"]

@@ -1,0 +1,122 @@
+"""Running one cell of a sweep (or a warm-started chain of cells): a row of figures.
+
+This is the code a worker runs.  It never raises: a problem that fails to build, a solve
+that throws, a report that breaks — each is a row with ``status = "error"`` and the
+exception's text in ``error``, so one bad cell neither stops the sweep nor is lost.
+"""
+from __future__ import annotations
+
+import math
+import os
+import socket
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .. import api, registry
+from .grid import Cell
+
+#: what the traceback in an error row keeps (characters from its end)
+TRACEBACK_CHARS = 2000
+#: the mesh of a pseudospectral scheme given ``nodes=`` in a sweep: segments of this degree
+#: (the same rule as ``octrans compare``)
+PSEUDOSPECTRAL_DEGREE = 8
+
+
+@dataclass
+class CellResult:
+    """A finished cell: its row and, if the solve returned one, the solution file's bytes."""
+
+    key: str
+    row: dict[str, Any]
+    solution: bytes | None = field(default=None, repr=False)
+
+
+def solve_arguments(settings: dict[str, Any]) -> dict[str, Any]:
+    """``oc.solve`` keywords from a cell's settings; ``nodes=`` means about that many points."""
+    args = {k: settings[k] for k in ("transcription", "solver", "segments", "degree", "tolerance") if k in settings}
+    if "nodes" in settings:
+        cls = registry.lookup("transcription", args.get("transcription", "hermite-simpson"))
+        if "nodes" in cls.mesh_arguments:
+            args["nodes"] = int(settings["nodes"])
+        else:
+            degree = int(settings.get("degree", PSEUDOSPECTRAL_DEGREE))
+            args.update(segments=max(1, round(settings["nodes"] / degree)), degree=degree)
+    return args
+
+
+def _time_limit_options(solver: str, time_limit: float | None) -> dict[str, Any]:
+    if time_limit is None or not math.isfinite(time_limit):
+        return {}
+    option = getattr(registry.lookup("solver", solver), "time_limit_option", None)
+    return {option: float(time_limit)} if option else {}
+
+
+def _solution_bytes(sol) -> bytes:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "solution.npz"
+        sol.save(path)
+        return path.read_bytes()
+
+
+def _figures(problem, sol) -> dict[str, Any]:
+    st = sol.stats
+    row: dict[str, Any] = {
+        "status": sol.status.value, "success": bool(sol.success), "objective": float(sol.objective),
+        "points": int(sol.t.size), "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),
+        "transcribe_time": st.get("transcribe_time"), "hamiltonian_spread": sol.hamiltonian_spread,
+        "message": sol.message,
+    }
+    if sol.mesh_history:
+        row.update(meshes=len(sol.mesh_history), error_estimate=float(sol.error_estimate.max))
+    if sol.success:
+        check = sol.verify()
+        row.update(propagation_error=float(check.max_error), constraint_violation=float(check.constraint_violation),
+                   verified=bool(check.ok))
+    if problem.known_optimum is not None:
+        ref = float(problem.known_optimum)
+        row.update(known_optimum=ref, error=abs(sol.objective - ref) / max(abs(ref), 1e-300))
+    for name, value in problem.report(sol).items():
+        row[f"report.{name}"] = value
+    return row
+
+
+def run_cell(cell: Cell, *, time_limit: float | None = None, guess=None, keep_solution: bool = True):
+    """Solve ``cell``; return ``(CellResult, solution or None)``, never raising."""
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {"key": cell.key, **cell.values, "host": socket.gethostname(), "pid": os.getpid(),
+                           "warm_start": guess is not None}
+    sol = None
+    try:
+        problem = api.problem(cell.problem, **dict(cell.params))
+        args = solve_arguments(dict(cell.settings))
+        options = _time_limit_options(args.get("solver", "ipopt"), time_limit)
+        sol = api.solve(problem, **args, solver_options=options, guess=guess)
+        row.update(_figures(problem, sol))
+    except Exception as exc:  # noqa: BLE001 - a cell's failure is a row, not the sweep's end
+        row.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
+                   traceback=traceback.format_exc()[-TRACEBACK_CHARS:])
+    row["cell_time"] = time.perf_counter() - t0
+    data = None
+    if keep_solution and sol is not None:
+        try:
+            data = _solution_bytes(sol)
+        except Exception as exc:  # noqa: BLE001
+            row["solution_error"] = f"{type(exc).__name__}: {exc}"
+    return CellResult(cell.key, row, data), sol
+
+
+def run_cells(cells: list[Cell], time_limit: float | None = None, warm: bool = False) -> list[CellResult]:
+    """Cells in order in one task; with ``warm`` each starts from the previous successful solution."""
+    results, guess = [], None
+    for position, cell in enumerate(cells):
+        result, sol = run_cell(cell, time_limit=time_limit, guess=guess if warm else None)
+        if warm:
+            result.row["chain_position"] = position
+        results.append(result)
+        if warm and sol is not None and sol.success:
+            guess = sol
+    return results

@@ -1,0 +1,109 @@
+"""The sweep's loop: tasks to an executor, rows to the folder as they finish."""
+from __future__ import annotations
+
+import time
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import DefinitionError
+from .cell import CellResult, run_cells
+from .executors import Backend
+from .grid import Cell, Grid
+from .progress import Progress
+from .store import ResultStore, markdown_table, table_columns
+
+def failed(row: dict[str, Any]) -> bool:
+    """A cell that raised (status ``error``) or whose solve did not succeed."""
+    return not row.get("success")
+
+
+@dataclass
+class SweepResult:
+    """The rows of a finished sweep, in grid order, and where they are on disk."""
+
+    folder: Path
+    cells: list[Cell]
+    rows: list[dict[str, Any]]
+    ran: int
+    skipped: int
+    wall_time: float
+    backend: str
+    axes: dict[str, tuple] = field(default_factory=dict)
+
+    @property
+    def failed(self) -> list[dict[str, Any]]:
+        return [r for r in self.rows if failed(r)]
+
+    def solution(self, row: dict[str, Any] | int):
+        """The saved solution of a row (or of the row at that index)."""
+        row = self.rows[row] if isinstance(row, int) else row
+        return ResultStore(self.folder).solution(row["key"])
+
+    def table(self) -> str:
+        """The rows as a Markdown table."""
+        return markdown_table(self.rows, table_columns(self.cells, self.rows))
+
+    def summary(self) -> str:
+        n_fail = len(self.failed)
+        return (f"{len(self.rows)} cells: {len(self.rows) - n_fail} solved, {n_fail} failed; ran {self.ran}, "
+                f"{self.skipped} already in {self.folder}; {self.wall_time:.1f} s on {self.backend}")
+
+
+def tasks(cells: list[Cell], grid: Grid, chain: str | None) -> list[list[Cell]]:
+    """One task per cell, or with ``chain`` one per line along that axis (in the axis' order)."""
+    if chain is None:
+        return [[c] for c in cells]
+    if chain not in grid.axes:
+        raise DefinitionError(f"chain={chain!r} is not an axis of the sweep; its axes: {', '.join(grid.axes)}")
+    order = {v: k for k, v in enumerate(grid.axes[chain])}
+    lines: dict[tuple, list[Cell]] = {}
+    for c in cells:
+        rest = tuple((k, repr(v)) for k, v in c.values.items() if k != chain)
+        lines.setdefault(rest, []).append(c)
+    return [sorted(line, key=lambda c: order[c.values[chain]]) for line in lines.values()]
+
+
+def _lost_rows(task: list[Cell], exc: BaseException) -> list[CellResult]:
+    """Rows for cells whose task itself failed (a worker died too often, a broken pool)."""
+    return [CellResult(c.key, {"key": c.key, **c.values, "status": "error", "success": False,
+                               "error": f"{type(exc).__name__}: {exc}"}) for c in task]
+
+
+def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | None = None,
+            time_limit: float | None = None, quiet: bool = False, on_row=None) -> SweepResult:
+    """Run the grid's unfinished cells on ``backend``; rows go to ``store`` as they finish."""
+    t0 = time.perf_counter()
+    cells = grid.cells()
+    finished = store.rows(cells)
+    todo = [c for c in cells if c.key not in finished]
+    queue = deque(tasks(todo, grid, chain))
+    progress = Progress(len(todo), f"{grid.problem} sweep", quiet)
+    running: dict = {}
+    try:
+        while queue or running:
+            while queue and len(running) < backend.slots:
+                task = queue.popleft()
+                running[backend.executor.submit(run_cells, task, time_limit, chain is not None)] = task
+            progress.update(running=len(running))
+            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for fut in done:
+                task = running.pop(fut)
+                try:
+                    results = fut.result()
+                except Exception as exc:  # noqa: BLE001 - recorded per cell, the sweep goes on
+                    results = _lost_rows(task, exc)
+                for result in results:
+                    finished[result.key] = row = store.write(result)
+                    if on_row is not None:
+                        on_row(row)
+                store.write_tables(cells, finished)
+                progress.update(finished=len(results), failed=sum(failed(r.row) for r in results),
+                                running=len(running))
+    finally:
+        progress.close()
+        rows = store.write_tables(cells, finished, markdown=True)
+    return SweepResult(store.folder, cells, rows, ran=len(todo), skipped=len(cells) - len(todo),
+                       wall_time=time.perf_counter() - t0, backend=backend.description, axes=dict(grid.axes))
