@@ -1,4 +1,4 @@
-"""The ``octrans`` command line: ``list``, ``solve``, ``reproduce``, ``compare``."""
+"""The ``octrans`` command line: ``list``, ``solve``, ``compare``, ``sweep``, and plugins' commands."""
 from __future__ import annotations
 
 import argparse
@@ -95,11 +95,35 @@ def mesh_table(sol) -> str:
     return "\n".join(lines)
 
 
-def cmd_reproduce(args) -> int:
-    from .reproduce import reproduce
+def cmd_sweep(args) -> int:
+    from .sweeps import parse_axis, sweep
+    from .sweeps.plot import plot_sweep
 
-    return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
-                     solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet)
+    axes, fixed = {}, {}
+    given = list(args.param or [])
+    for flag in ("transcription", "solver", "nodes", "segments", "degree", "tolerance"):
+        if getattr(args, flag) is not None:
+            given.append(f"{flag}={getattr(args, flag)}")
+    for text in given:
+        name, values = parse_axis(text)
+        if name in axes or name in fixed:
+            raise OctransError(f"{name!r} is given twice")
+        if len(values) == 1:
+            fixed[name] = values[0]
+        else:
+            axes[name] = values
+    if args.restart:
+        from .sweeps import ResultStore
+
+        ResultStore(args.out).clear()
+    result = sweep(args.problem, axes, out=args.out, chain=args.chain, jobs=args.jobs, dask=args.dask,
+                   scheduler=args.scheduler, time_limit=args.time_limit, progress=not args.quiet, **fixed)
+    print(result.table())
+    print(f"wrote {Path(args.out) / 'results.csv'}, {Path(args.out) / 'results.md'} and the solutions")
+    if args.plot:
+        path = plot_sweep(result, Path(args.out) / "sweep.png", value=args.plot_value, x=args.x, y=args.y)
+        print(f"wrote {path}")
+    return 0 if not result.failed else 1
 
 
 def cmd_compare(args) -> int:
@@ -130,17 +154,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", action="store_true",
                    help="with --tolerance: a figure of mesh density and error estimate per mesh")
     p.set_defaults(func=cmd_solve)
-    p = sub.add_parser("reproduce", help="the seed paper's four tether cases, table and figures")
-    p.add_argument("--out", "-o", default="octrans-output/reproduce")
-    p.add_argument("--nodes", "-n", type=int, default=400)
-    p.add_argument("--field-radius", default="orbit", choices=["orbit", "initial", "initial-position"],
-                   help="dipole field at the orbit radius (default), frozen at a0, or at the initial position's radius")
-    p.add_argument("--quiet", "-q", action="store_true", help="no solver line per iteration")
-    p.add_argument("--refine", type=int, nargs="*", default=None,
-                   help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
-    p.add_argument("--solver", default="ipopt")
-    p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
-    p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("compare", help="schemes x solvers x meshes on a problem, against a reference")
     p.add_argument("problem")
     p.add_argument("--transcriptions", default="trapezoidal,hermite-simpson,lgr")
@@ -149,10 +162,66 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--degree", type=int, default=8, help="degree of the pseudospectral segments")
     p.add_argument("--param", "-p", type=_param, action="append", help="problem parameter NAME=VALUE")
     p.add_argument("--jobs", "-j", type=int, default=1, help="cases in parallel processes")
+    p.add_argument("--dask", default=None, metavar="local:N", help="run on a Dask LocalCluster of N workers")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at tcp://HOST:PORT")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     p.add_argument("--reference-nodes", type=int, default=None)
     p.add_argument("--out", "-o", default="octrans-output/compare")
     p.set_defaults(func=cmd_compare)
+    _sweep_parser(sub)
+    _plugin_commands(sub)
     return ap
+
+
+def _plugin_commands(sub) -> None:
+    """The ``octrans.commands`` entry points (e.g. the tether plugin's ``reproduce``)."""
+    import warnings
+
+    from . import registry
+
+    for name in registry.available("command"):
+        if name in sub.choices:
+            warnings.warn(f"plugin command {name!r} clashes with octrans' own and is left out", RuntimeWarning,
+                          stacklevel=2)
+            continue
+        command = registry.lookup("command", name)
+        if not isinstance(command, registry.Command):
+            warnings.warn(f"plugin command {name!r} is not an octrans.registry.Command and is left out",
+                          RuntimeWarning, stacklevel=2)
+            continue
+        p = sub.add_parser(name, help=command.help)
+        command.add_arguments(p)
+        p.set_defaults(func=command.run)
+
+
+def _sweep_parser(sub) -> None:
+    p = sub.add_parser("sweep", help="a grid of solves over a problem's parameters, here or on Dask",
+                       description="Solve PROBLEM on every combination of the values given. VALUES is A,B,C "
+                                   "(Python literals, else strings) or START:STOP:COUNT (both ends included; "
+                                   "append :log for geometric spacing). A single value is fixed for every cell.")
+    p.add_argument("problem")
+    p.add_argument("--param", "-p", action="append", metavar="NAME=VALUES",
+                   help="a problem parameter and its values, e.g. current_max=3.0:4.0:11 or maneuver=boost,deboost")
+    for flag, example in (("transcription", "hermite-simpson,lgr"), ("solver", "ipopt,sqp"), ("nodes", "50,100"),
+                          ("segments", "5,10"), ("degree", "4:8:3"), ("tolerance", "1e-4:1e-8:3:log")):
+        p.add_argument(f"--{flag}", default=None, metavar="VALUES", help=f"e.g. {example}")
+    p.add_argument("--chain", default=None, metavar="NAME",
+                   help="warm-start each solve from its neighbour along this axis (one task per line)")
+    p.add_argument("--jobs", "-j", type=int, default=1, help="local processes (default 1: this process)")
+    p.add_argument("--dask", default=None, metavar="local:N", help="run on a Dask LocalCluster of N workers")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at tcp://HOST:PORT")
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per solve")
+    p.add_argument("--out", "-o", default="octrans-output/sweep", help="results folder (re-running resumes it)")
+    p.add_argument("--resume", action="store_true",
+                   help="run only the cells not yet in --out (what a re-run always does; the flag says so)")
+    p.add_argument("--restart", action="store_true", help="discard the rows already in --out and run every cell")
+    p.add_argument("--plot", action="store_true", help="draw a value against the axes to OUT/sweep.png")
+    p.add_argument("--plot-value", default=None, metavar="COLUMN",
+                   help="the value drawn: objective (default), or a report value such as report.delta_a_km")
+    p.add_argument("--x", default=None, help="the axis along x (default: the first numeric axis)")
+    p.add_argument("--y", default=None, help="a second axis: a heat map over x and y")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
 
 def main(argv=None) -> int:

@@ -8,12 +8,9 @@ solution on a fine mesh, computed once and cached in the output folder.
 from __future__ import annotations
 
 import csv
-import importlib
 import json
-import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +18,7 @@ import numpy as np
 
 from . import api, registry
 from .errors import DefinitionError
+from .sweeps import sweep
 
 PSEUDOSPECTRAL_DEGREE = 8
 
@@ -54,32 +52,8 @@ def mesh_arguments(transcription: str, nodes: int, degree: int = PSEUDOSPECTRAL_
 
 
 def known_optimum(problem_name: str, params: dict) -> float | None:
-    """The plugin's published optimum for ``problem_name`` with default parameters, if any."""
-    if params:
-        return None
-    target = registry.BUILTIN["problem"].get(problem_name)
-    if target is None:
-        return None
-    module = importlib.import_module(target.split(":")[0])
-    return getattr(module, "KNOWN_OPTIMA", {}).get(problem_name)
-
-
-def _run_case(problem_name: str, params: dict, transcription: str, solver: str, nodes: int, degree: int,
-              reference: float) -> tuple[dict, dict]:
-    problem = api.problem(problem_name, **params)
-    sol = api.solve(problem, transcription, solver=solver, **mesh_arguments(transcription, nodes, degree))
-    try:
-        prop = sol.verify().max_error if sol.success else float("nan")
-    except Exception:  # noqa: BLE001 - a failed check is reported, not raised
-        prop = float("nan")
-    st = sol.stats
-    case = Case(problem_name, transcription, solver, int(sol.t.size), sol.objective,
-                abs(sol.objective - reference) / max(abs(reference), 1e-300), prop, sol.hamiltonian_spread,
-                st["variables"], st["constraints"], st["iterations"], st["wall_time"], st["transcribe_time"],
-                st["solve_time"], st.get("function_evaluation_time", float("nan")), sol.status.value)
-    tt = np.linspace(sol.t0, sol.tf, 600)
-    controls = {k: v.tolist() for k, v in sol.interpolate(tt).items() if k in sol.controls}
-    return asdict(case), {"t": tt.tolist(), "controls": controls}
+    """The problem's own ``known_optimum`` for these parameters, if its plugin knows one."""
+    return api.problem(problem_name, **params).known_optimum
 
 
 def reference_value(problem_name: str, params: dict, out: Path, nodes: int) -> tuple[float, str]:
@@ -106,9 +80,14 @@ def reference_value(problem_name: str, params: dict, out: Path, nodes: int) -> t
 def compare(problem: str, transcriptions: Sequence[str] = ("trapezoidal", "hermite-simpson"),
             solvers: Sequence[str] = ("ipopt",), nodes: Sequence[int] = (20, 40, 80), *,
             params: dict[str, Any] | None = None, degree: int = PSEUDOSPECTRAL_DEGREE, jobs: int = 1,
+            dask: str | None = None, scheduler: str | None = None,
             out: str | Path = "octrans-output/compare", reference_nodes: int | None = None,
-            figures: bool = True) -> list[Case]:
-    """Run the grid, write ``table.csv``, ``table.md`` and figures to ``out``; return the cases."""
+            figures: bool = True, progress: bool = True) -> list[Case]:
+    """Run the grid (a sweep, :mod:`octrans.sweeps`); write ``table.csv``, ``table.md`` and figures to ``out``.
+
+    The cells are kept in ``out`` as a sweep keeps them, so a second run into the same folder
+    solves only what is missing; ``jobs``, ``dask`` and ``scheduler`` say where they run.
+    """
     params = dict(params or {})
     for t in transcriptions:
         registry.lookup("transcription", t)
@@ -121,43 +100,50 @@ def compare(problem: str, transcriptions: Sequence[str] = ("trapezoidal", "hermi
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     ref, ref_kind = reference_value(problem, params, out, reference_nodes or 8 * max(nodes))
-    grid = [(t, s, n) for t in transcriptions for s in solvers for n in nodes]
-    rows: list[dict] = []
-    traces: dict[tuple, dict] = {}
-    t0 = time.perf_counter()
-
-    def progress(k, case):
-        bar = "#" * int(30 * k / len(grid))
-        print(f"\r[{bar:<30s}] {k}/{len(grid)}  {case['transcription']}/{case['solver']}/{case['nodes']}: "
-              f"{case['status']}, error {case['error']:.1e}   ", end="", flush=True)
-
-    if jobs == 1:
-        for k, (t, s, n) in enumerate(grid, 1):
-            case, trace = _run_case(problem, params, t, s, n, degree, ref)
-            rows.append(case)
-            traces[(t, s, n)] = trace
-            progress(k, case)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {pool.submit(_run_case, problem, params, t, s, n, degree, ref): (t, s, n) for t, s, n in grid}
-            for k, fut in enumerate(as_completed(futures), 1):
-                case, trace = fut.result()
-                rows.append(case)
-                traces[futures[fut]] = trace
-                progress(k, case)
-        order = {g: i for i, g in enumerate(grid)}
-        rows.sort(key=lambda r: order.get((r["transcription"], r["solver"], _requested(r, nodes)), 0))
-    print(f"\ndone in {time.perf_counter() - t0:.1f} s; reference {ref:.12g} ({ref_kind})")
-    cases = [Case(**r) for r in rows]
+    axes = {"transcription": list(transcriptions), "solver": list(solvers), "nodes": [int(n) for n in nodes]}
+    result = sweep(problem, axes, out=out, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress,
+                   degree=degree, **params)
+    cases = [_case(problem, row, ref) for row in result.rows]
+    print(f"reference {ref:.12g} ({ref_kind})")
     write_tables(cases, out, ref, ref_kind)
     if figures:
-        write_figures(cases, traces, out, problem)
+        write_figures(cases, _traces(result), out, problem)
     print(f"wrote {out / 'table.md'}, {out / 'table.csv'} and figures to {out.resolve()}")
     return cases
 
 
-def _requested(row, nodes):
-    return min(nodes, key=lambda n: abs(n - row["nodes"]))
+def _number(row: dict, key: str) -> float:
+    try:
+        return float(row.get(key))
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def _case(problem: str, row: dict, ref: float) -> Case:
+    """A comparison row from a sweep row (a cell that raised has NaN figures)."""
+    objective = _number(row, "objective")
+    return Case(problem, row["transcription"], row["solver"], int(row.get("points") or row["nodes"]), objective,
+                abs(objective - ref) / max(abs(ref), 1e-300), _number(row, "propagation_error"),
+                _number(row, "hamiltonian_spread"), int(row.get("variables") or 0), int(row.get("constraints") or 0),
+                int(row.get("iterations") or 0), _number(row, "wall_time"), _number(row, "transcribe_time"),
+                _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"])
+
+
+#: samples of each control in the controls figure
+TRACE_SAMPLES = 600
+
+
+def _traces(result) -> dict[tuple, dict]:
+    """The controls of each solved cell, sampled for the controls figure."""
+    traces = {}
+    for k, row in enumerate(result.rows):
+        if not row.get("solution_file") or not row.get("success"):
+            continue
+        sol = result.solution(k)
+        tt = np.linspace(sol.t0, sol.tf, TRACE_SAMPLES)
+        controls = {name: v.tolist() for name, v in sol.interpolate(tt).items() if name in sol.controls}
+        traces[(row["transcription"], row["solver"], int(row["points"]))] = {"t": tt.tolist(), "controls": controls}
+    return traces
 
 
 COLUMNS = ("transcription", "solver", "nodes", "objective", "error", "propagation_error", "hamiltonian_spread",
@@ -226,6 +212,7 @@ def main_args(args) -> int:
     params = dict(args.param or [])
     compare(args.problem, [s for s in args.transcriptions.split(",") if s], [s for s in args.solvers.split(",") if s],
             [int(n) for n in args.nodes.split(",") if n], params=params, degree=args.degree, jobs=args.jobs,
-            out=args.out, reference_nodes=args.reference_nodes)
+            dask=args.dask, scheduler=args.scheduler, out=args.out, reference_nodes=args.reference_nodes,
+            progress=not args.quiet)
     return 0
 

@@ -1,18 +1,19 @@
-"""Registries of transcriptions, solvers and problems: built-in tables plus entry points.
+"""Registries of transcriptions, solvers, problems and commands: built-ins plus entry points.
 
-Entry-point groups ``octrans.transcriptions``, ``octrans.solvers`` and ``octrans.problems``
-are discovered once and cached (cf. xarray's ``backends/plugins.py``).  A plugin that fails
-to load warns with a ``RuntimeWarning`` and does not break the others.
+Entry-point groups ``octrans.transcriptions``, ``octrans.solvers``, ``octrans.problems`` and
+``octrans.commands`` are discovered once and cached (cf. xarray's ``backends/plugins.py``).
+A plugin that fails to load warns with a ``RuntimeWarning`` and does not break the others.
+The core ships the schemes and solvers; every problem and every plugin command comes from an
+entry point (the problem plugins in ``plugins/`` register theirs in ``pyproject.toml``).
 """
 from __future__ import annotations
 
 import importlib
-import sys
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import entry_points
-from pathlib import Path
 from typing import Any
 
 from .errors import UnknownNameError
@@ -21,6 +22,7 @@ GROUPS = {
     "transcription": "octrans.transcriptions",
     "solver": "octrans.solvers",
     "problem": "octrans.problems",
+    "command": "octrans.commands",
 }
 
 BUILTIN: dict[str, dict[str, str]] = {
@@ -36,30 +38,27 @@ BUILTIN: dict[str, dict[str, str]] = {
         "ipopt": "octrans.solvers.ipopt:Ipopt",
         "sqp": "octrans.solvers.sqp:SQP",
     },
-    # The problem plugins ship in plugins/ and register by entry point; this table lets a
-    # source checkout that was not pip-installed find them too.
-    "problem": {
-        "brachistochrone": "octrans_textbook:brachistochrone",
-        "double-integrator": "octrans_textbook:double_integrator",
-        "linear-quadratic": "octrans_textbook:linear_quadratic",
-        "tether": "octrans_tether:tether",
-    },
+    "problem": {},
+    "command": {},
 }
 
-_PLUGIN_DIR = Path(__file__).resolve().parent.parent / "plugins"
+
+@dataclass(frozen=True)
+class Command:
+    """A plugin's ``octrans`` subcommand, registered under the ``octrans.commands`` entry points.
+
+    ``add_arguments(parser)`` declares its arguments on an ``argparse`` parser; ``run(args)``
+    carries it out and returns the exit code.  The entry point's name is the command's name.
+    """
+
+    help: str
+    add_arguments: Callable[[Any], None]
+    run: Callable[[Any], int]
 
 
 def _load_target(target: str) -> Any:
     module, _, attr = target.partition(":")
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError:
-        if _PLUGIN_DIR.is_dir() and str(_PLUGIN_DIR) not in sys.path:
-            sys.path.append(str(_PLUGIN_DIR))
-            mod = importlib.import_module(module)
-        else:
-            raise
-    obj = mod
+    obj = importlib.import_module(module)
     for part in attr.split("."):
         obj = getattr(obj, part)
     return obj
@@ -100,7 +99,7 @@ def available(kind: str) -> list[str]:
 
 
 def lookup(kind: str, name: str) -> Any:
-    """The class (transcription, solver) or factory (problem) registered as ``name``."""
+    """The class (transcription, solver), factory (problem) or :class:`Command` registered as ``name``."""
     table = _table(kind)
     if not isinstance(name, str) or name not in table:
         raise UnknownNameError(kind, str(name), available(kind))

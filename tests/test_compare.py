@@ -23,9 +23,11 @@ def test_compare_reports_orders(tmp_path):
 
 
 def test_compare_cli_parallel_with_computed_reference(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "octrans", "compare", "linear-quadratic", "--transcriptions",
-                        "trapezoidal,hermite-simpson", "--solvers", "ipopt", "--nodes", "6,11", "--jobs", "2",
-                        "--reference-nodes", "200", "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    # g = 9 has no known optimum (the plugin knows the cycloid for the defaults only): a reference is solved
+    r = subprocess.run([sys.executable, "-m", "octrans", "compare", "brachistochrone", "--param", "g=9.0",
+                        "--transcriptions", "trapezoidal,hermite-simpson", "--solvers", "ipopt", "--nodes", "6,11",
+                        "--jobs", "2", "--reference-nodes", "200", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "Hermite–Simpson on 200 nodes" in r.stdout
     rows = list(csv.DictReader(open(tmp_path / "table.csv")))
@@ -33,7 +35,7 @@ def test_compare_cli_parallel_with_computed_reference(tmp_path):
     for name in ("error-vs-time.png", "error-vs-nodes.png", "controls.png", "table.md"):
         assert (tmp_path / name).exists()
     # the cached reference is reused
-    assert (tmp_path / "reference-linear-quadratic.json").exists()
+    assert (tmp_path / "reference-brachistochrone.json").exists()
 
 
 def test_compare_bad_arguments(tmp_path):

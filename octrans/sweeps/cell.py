@@ -40,7 +40,8 @@ def solve_arguments(settings: dict[str, Any]) -> dict[str, Any]:
     args = {k: settings[k] for k in ("transcription", "solver", "segments", "degree", "tolerance") if k in settings}
     if "nodes" in settings:
         cls = registry.lookup("transcription", args.get("transcription", "hermite-simpson"))
-        if "nodes" in cls.mesh_arguments:
+        if "nodes" in cls.mesh_arguments:  # a degree beside nodes is for the pseudospectral cells only
+            args.pop("degree", None)
             args["nodes"] = int(settings["nodes"])
         else:
             degree = int(settings.get("degree", PSEUDOSPECTRAL_DEGREE))
@@ -67,7 +68,9 @@ def _figures(problem, sol) -> dict[str, Any]:
     row: dict[str, Any] = {
         "status": sol.status.value, "success": bool(sol.success), "objective": float(sol.objective),
         "points": int(sol.t.size), "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),
-        "transcribe_time": st.get("transcribe_time"), "hamiltonian_spread": sol.hamiltonian_spread,
+        "transcribe_time": st.get("transcribe_time"), "wall_time": st.get("wall_time"),
+        "evaluation_time": st.get("function_evaluation_time"), "variables": st.get("variables"),
+        "constraints": st.get("constraints"), "hamiltonian_spread": sol.hamiltonian_spread,
         "message": sol.message,
     }
     if sol.mesh_history:

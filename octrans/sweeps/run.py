@@ -24,6 +24,7 @@ def failed(row: dict[str, Any]) -> bool:
 class SweepResult:
     """The rows of a finished sweep, in grid order, and where they are on disk."""
 
+    problem: str
     folder: Path
     cells: list[Cell]
     rows: list[dict[str, Any]]
@@ -105,5 +106,5 @@ def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | No
     finally:
         progress.close()
         rows = store.write_tables(cells, finished, markdown=True)
-    return SweepResult(store.folder, cells, rows, ran=len(todo), skipped=len(cells) - len(todo),
+    return SweepResult(grid.problem, store.folder, cells, rows, ran=len(todo), skipped=len(cells) - len(todo),
                        wall_time=time.perf_counter() - t0, backend=backend.description, axes=dict(grid.axes))

@@ -30,7 +30,8 @@ LEADING = ("status", "objective", "error", "iterations", "points", "cell_time", 
            "propagation_error", "constraint_violation", "verified", "error_estimate", "meshes")
 #: columns left out of the Markdown table (they stay in results.csv and cells/*.json)
 MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "transcribe_time", "success", "warm_start",
-                   "chain_position", "hamiltonian_spread", "known_optimum", "solution_error")
+                   "chain_position", "hamiltonian_spread", "known_optimum", "solution_error", "wall_time",
+                   "evaluation_time", "variables", "constraints")
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -64,6 +65,12 @@ class ResultStore:
         self.cells_dir = self.folder / "cells"
         self.solutions_dir = self.folder / "solutions"
         self.cells_dir.mkdir(parents=True, exist_ok=True)
+
+    def clear(self) -> None:
+        """Forget every finished cell (``octrans sweep --restart``)."""
+        for folder in (self.cells_dir, self.solutions_dir):
+            for path in folder.glob("*"):
+                path.unlink()
 
     def done(self) -> set[str]:
         """Keys of the cells finished in this folder (by this run or an earlier one)."""

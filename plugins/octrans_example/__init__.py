@@ -78,6 +78,8 @@ def zermelo(speed: float = 1.0, current: float = 0.5, x_final: float = 1.0, y_fi
     p.final_time(guess=distance / speed, bounds=(0.01 * distance / speed, 100.0 * distance / speed))
     p.dynamics({x: speed * np.cos(theta) + current, y: speed * np.sin(theta)})
     p.minimize(p.tf)
+    p.known_optimum = zermelo_solution(speed, current, x_final, y_final)["tf"]
+    p.known_optimum_source = "constant heading, closed form (zermelo_solution)"
     return p
 
 

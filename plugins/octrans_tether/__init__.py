@@ -111,5 +111,20 @@ def tether(
         p.maximize(p.final(a))
     else:
         p.minimize(p.final(a))
-    p.tether_parameters = prm  # for reports: a0 and the physical constants
+    p.tether_parameters = prm  # a0, n0 and the physical constants, for this plugin's figures
+    p.add_report(lambda sol: tether_report(sol, prm))
     return p
+
+
+#: a current counts as at its bound within this fraction of ``current_max`` (the table's "at bound")
+AT_BOUND = 0.999
+
+
+def tether_report(sol, prm: TetherParameters) -> dict[str, float]:
+    """The paper's figures of a solution: the semimajor-axis change [km] and the current's use."""
+    current = np.asarray(sol.controls["I"])
+    return {
+        "delta_a_km": float((sol.states["a"][-1] - 1.0) * prm.a0 / 1e3),
+        "share_at_bound": float(np.mean(np.abs(current) >= AT_BOUND * prm.current_max)),
+        "mean_current_A": float(np.mean(current)),
+    }

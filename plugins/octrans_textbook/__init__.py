@@ -12,6 +12,8 @@ import numpy as np
 
 import octrans as oc
 
+from .suite import with_optimum
+
 #: Independently known optimal objectives, for tests and comparisons.
 KNOWN_OPTIMA = {
     # cycloid through (0, 10) and (10, 5) with g = 9.80665 (Bryson & Ho 1975, Sec. 2.7)
@@ -21,6 +23,7 @@ KNOWN_OPTIMA = {
 }
 
 
+@with_optimum("brachistochrone")
 def brachistochrone(g: float = 9.80665, x_final: float = 10.0, y_initial: float = 10.0,
                     y_final: float = 5.0) -> oc.Problem:
     """Minimum-time slide under gravity (Bryson & Ho, *Applied Optimal Control*, Sec. 2.7)."""
@@ -36,6 +39,7 @@ def brachistochrone(g: float = 9.80665, x_final: float = 10.0, y_initial: float 
     return p
 
 
+@with_optimum("double-integrator", lambda distance, u_max: 2.0 * math.sqrt(distance / u_max))
 def double_integrator(distance: float = 1.0, u_max: float = 1.0) -> oc.Problem:
     """Minimum-time rest-to-rest double integrator, ``x'' = u``, ``|u| <= u_max``.
 
@@ -52,6 +56,7 @@ def double_integrator(distance: float = 1.0, u_max: float = 1.0) -> oc.Problem:
     return p
 
 
+@with_optimum("linear-quadratic", lambda horizon, x0: 0.5 * x0**2 * math.tanh(horizon))
 def linear_quadratic(horizon: float = 1.0, x0: float = 1.0) -> oc.Problem:
     """``min 1/2 int (x^2 + u^2) dt``, ``x' = u``, ``x(0) = x0``, free ``x(T)``.
 

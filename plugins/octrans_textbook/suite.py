@@ -11,17 +11,51 @@ Only analytic optima, or values published to at least 7 significant digits, are 
 """
 from __future__ import annotations
 
+import functools
+import inspect
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 import octrans as oc
+
+
+def with_optimum(name: str, formula: Callable[..., float | None] | None = None):
+    """Decorate a factory so its problem carries ``known_optimum`` (``octrans compare``, sweeps).
+
+    ``formula(**arguments)`` gives the optimum for any arguments it covers (``None`` where it
+    does not apply); without it, the reference of :data:`SUITE` (or :data:`REFINEMENT_CASES`)
+    ``name`` is known only when every argument has its default value.
+    """
+    def decorate(factory):
+        signature = inspect.signature(factory)
+
+        @functools.wraps(factory)
+        def build(*args, **kwargs):
+            p = factory(*args, **kwargs)
+            bound = signature.bind(*args, **kwargs)
+            bound.apply_defaults()
+            entry = {**SUITE, **REFINEMENT_CASES}[name]
+            if formula is not None:
+                accepted = inspect.signature(formula).parameters
+                p.known_optimum = formula(**{k: v for k, v in bound.arguments.items() if k in accepted})
+            elif all(bound.arguments[k] == prm.default for k, prm in signature.parameters.items()):
+                p.known_optimum = entry["reference"]
+            if p.known_optimum is not None:
+                p.known_optimum_source = entry["source"]
+            return p
+
+        return build
+
+    return decorate
 
 # ----------------------------------------------------------------------------------------
 # 1. unit-vector control with a path equality
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("orbit-raising")
 def orbit_raising(thrust: float = 0.1405, mass_rate: float = 0.0749, final_time: float = 3.32,
                   mu: float = 1.0) -> oc.Problem:
     r"""Maximum-radius orbit transfer in a fixed time (Bryson & Ho 1975, Sec. 2.5, pp. 66-69).
@@ -73,6 +107,8 @@ def orbit_raising(thrust: float = 0.1405, mass_rate: float = 0.0749, final_time:
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("shared-capacity",
+              lambda horizon, costs, capacity: shared_capacity_optimum(horizon, costs, capacity))
 def shared_capacity(horizon: float = 2.0, costs: tuple[float, ...] = (1.0, 2.0, 4.0, 8.0),
                     capacity: float = 1.0, u_max: float = 1000.0) -> oc.Problem:
     r"""Production from parallel machines sharing a capacity (constructed; analytic optimum).
@@ -134,6 +170,8 @@ def shared_capacity_optimum(horizon: float = 2.0, costs: tuple[float, ...] = (1.
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("rocket-car",  # the formula holds for a start above the switching curve
+              lambda x0, v0: rocket_car_optimum(x0, v0) if x0 + v0 * abs(v0) / 2 > 0 else None)
 def rocket_car(x0: float = 1.0, v0: float = 1.0) -> oc.Problem:
     r"""Minimum time to the origin for ``x'' = u``, ``|u| <= 1`` (Bryson & Ho 1975, Sec. 7.2).
 
@@ -166,6 +204,7 @@ def rocket_car_optimum(x0: float = 1.0, v0: float = 1.0) -> float:
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("linear-tangent")
 def linear_tangent(accel: float = 100.0, altitude: float = 5.0, speed: float = 45.0) -> oc.Problem:
     r"""Linear tangent steering, minimum time (Bryson & Ho 1975, Sec. 2.4; Betts 2020, Ex. 10.74).
 
@@ -200,6 +239,7 @@ def linear_tangent(accel: float = 100.0, altitude: float = 5.0, speed: float = 4
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("singular-arc")
 def singular_arc(horizon: float = 2.0, x0: float = 1.0) -> oc.Problem:
     r"""``min int_0^2 x**2 dt``, ``x' = u``, ``|u| <= 1``, ``x(0) = 1`` (singular arc).
 
@@ -226,6 +266,7 @@ def singular_arc(horizon: float = 2.0, x0: float = 1.0) -> oc.Problem:
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("bryson-denham", lambda limit: bryson_denham_optimum(limit) if limit <= 1 / 6 else None)
 def bryson_denham(limit: float = 1.0 / 9.0) -> oc.Problem:
     r"""Bryson-Denham problem (Bryson & Ho 1975, Sec. 3.11, Example 1; Bryson, Denham & Dreyfus 1963).
 
@@ -262,6 +303,7 @@ def bryson_denham_optimum(limit: float = 1.0 / 9.0) -> float:
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("oscillator-launch")
 def oscillator_launch(horizon: float = math.pi / 2) -> oc.Problem:
     r"""A problem with no controls: choose the initial speed of a harmonic oscillator.
 
@@ -284,6 +326,7 @@ def oscillator_launch(horizon: float = math.pi / 2) -> oc.Problem:
     return p
 
 
+@with_optimum("parameter-fit")
 def parameter_fit() -> oc.Problem:
     r"""Parameter estimation with no controls: fit ``x' = k`` to the data ``y = t**2`` on [0, 1].
 
@@ -308,6 +351,7 @@ def parameter_fit() -> oc.Problem:
 # ----------------------------------------------------------------------------------------
 
 
+@with_optimum("hypersensitive")
 def hypersensitive(final_time: float = 10000.0, x0: float = 1.5, xf: float = 1.0) -> oc.Problem:
     r"""The hypersensitive problem (Rao & Mease, *Optim. Control Appl. Meth.* 21 (2000) 1-19):
 

@@ -3,6 +3,9 @@
 Boost and deboost, each without and with librations, by compressed Hermite–Simpson on 400
 uniform nodes and IPOPT — the paper's set-up (it used SNOPT) — with the paper's numbers beside
 ours, then optionally the same cases on finer meshes to show the discretisation error.
+
+The command is this plugin's, registered under the ``octrans.commands`` entry points
+(:data:`command`); octrans' core names no plugin.
 """
 from __future__ import annotations
 
@@ -12,7 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import api
+import octrans as oc
+from octrans.registry import Command
+
+from . import PAPER
 
 CASES = [("boost", False), ("boost", True), ("deboost", False), ("deboost", True)]
 
@@ -28,8 +34,8 @@ def case_slug(maneuver: str, librations: bool) -> str:
 def solve_case(maneuver: str, librations: bool, nodes: int, *, field_radius: str = "orbit",
                solver: str = "ipopt", solver_options: dict | None = None, guess=None, verbose: bool = True,
                **params):
-    problem = api.problem("tether", maneuver=maneuver, librations=librations, field_radius=field_radius, **params)
-    sol = api.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, solver_options=solver_options,
+    problem = oc.problem("tether", maneuver=maneuver, librations=librations, field_radius=field_radius, **params)
+    sol = oc.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, solver_options=solver_options,
                     guess=guess, verbose=verbose)
     return problem, sol
 
@@ -37,10 +43,9 @@ def solve_case(maneuver: str, librations: bool, nodes: int, *, field_radius: str
 def case_report(problem, sol, paper: dict) -> dict:
     """One row of the reproduction table."""
     a0_km = problem.tether_parameters.a0 / 1e3
-    i_max = problem.tether_parameters.current_max
     check = sol.verify()
-    current = sol.controls["I"]
-    delta_a = (sol.states["a"][-1] - 1.0) * a0_km
+    report = problem.report(sol)
+    delta_a = report["delta_a_km"]
     delta_a_prop = (check.states["a"][-1] - 1.0) * a0_km
     return {
         "status": sol.status.value,
@@ -57,8 +62,8 @@ def case_report(problem, sol, paper: dict) -> dict:
         "constraint_violation": check.constraint_violation,
         "verified": check.ok,
         "propagated_delta_a_km": delta_a_prop,
-        "share_at_bound": float(np.mean(np.abs(current) >= 0.999 * i_max)),
-        "mean_current_A": float(np.mean(current)),
+        "share_at_bound": report["share_at_bound"],
+        "mean_current_A": report["mean_current_A"],
     }
 
 
@@ -125,8 +130,6 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
               refine: list[int] | None = None, solver: str = "ipopt", solver_options: dict | None = None,
               verbose: bool = True) -> int:
     """Solve the paper's four cases, print the table, write figures and solution files to ``out``."""
-    from octrans_tether import PAPER
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     solutions, rows = {}, []
@@ -159,14 +162,13 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
                  "|---|" + "---|" * (len(refine) + 1)]
         for maneuver, librations in CASES:
             problem, sol = solutions[(maneuver, librations)]
-            a0_km = problem.tether_parameters.a0 / 1e3
-            values = [(sol.states["a"][-1] - 1) * a0_km]
+            values = [problem.report(sol)["delta_a_km"]]
             guess = sol
             for n in refine:
                 print(f"refining {case_label(maneuver, librations)} on {n} nodes ...", flush=True)
                 _, fine = solve_case(maneuver, librations, n, field_radius=field_radius, solver=solver,
                                      solver_options=solver_options, guess=guess, verbose=False)
-                values.append((fine.states["a"][-1] - 1) * a0_km)
+                values.append(problem.report(fine)["delta_a_km"])
                 guess = fine
             lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")
         refine_table = "\n".join(lines)
@@ -184,3 +186,27 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
     print(f"total time {time.perf_counter() - t_all:.1f} s")
     print(f"wrote figures, table and solutions to {out.resolve()}")
     return 0 if all(r["status"] in ("optimal", "optimal_inaccurate") for _, r in rows) else 1
+
+
+def _add_arguments(p) -> None:
+    from octrans.cli import _param
+
+    p.add_argument("--out", "-o", default="octrans-output/reproduce")
+    p.add_argument("--nodes", "-n", type=int, default=400)
+    p.add_argument("--field-radius", default="orbit", choices=["orbit", "initial", "initial-position"],
+                   help="dipole field at the orbit radius (default), frozen at a0, or at the initial position's radius")
+    p.add_argument("--quiet", "-q", action="store_true", help="no solver line per iteration")
+    p.add_argument("--refine", type=int, nargs="*", default=None,
+                   help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
+    p.add_argument("--solver", default="ipopt")
+    p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
+
+
+def _run(args) -> int:
+    return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
+                     solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet)
+
+
+#: ``octrans reproduce``, registered in pyproject.toml under ``octrans.commands``
+command = Command(help="the seed paper's four tether cases, table and figures", add_arguments=_add_arguments,
+                  run=_run)
