@@ -110,7 +110,7 @@ def dask_cluster(*, dask: str | None = None, scheduler: str | None = None) -> Ba
     else:
         n = _parse_local(dask)
         cluster = stack.enter_context(distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
             env=SINGLE_THREAD_ENV))
         client = distributed.Client(cluster, set_as_default=False)
         description = f"Dask LocalCluster of {n} workers"

@@ -88,9 +88,11 @@ def format_table(rows: list[tuple[str, dict]]) -> str:
 
 def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
     """The paper's Fig. 1 / Fig. 2: current and elements, rigid and librating overlaid."""
-    from .plotting import _pyplot
+    import matplotlib
 
-    plt = _pyplot()
+    matplotlib.use("Agg", force=False)  # files only: no screen needed
+    import matplotlib.pyplot as plt
+
     panels = [("I", "current I [A]", 1.0), ("a", "a [km]", None), ("e", "e", 1.0), ("i", "i [deg]", np.degrees(1)),
               ("Omega", "Ω [deg]", np.degrees(1)), ("omega", "ω [deg]", np.degrees(1)),
               ("theta", "θ [deg]", np.degrees(1)), ("phi", "φ [deg]", np.degrees(1))]
