@@ -117,7 +117,8 @@ def cmd_sweep(args) -> int:
 
         ResultStore(args.out).clear()
     result = sweep(args.problem, axes, out=args.out, chain=args.chain, jobs=args.jobs, dask=args.dask,
-                   scheduler=args.scheduler, time_limit=args.time_limit, progress=not args.quiet, **fixed)
+                   scheduler=args.scheduler, time_limit=args.time_limit, verify=not args.no_verify,
+                   progress=not args.quiet, **fixed)
     print(result.table())
     print(f"wrote {Path(args.out) / 'results.csv'}, {Path(args.out) / 'results.md'} and the solutions")
     if args.plot:
@@ -211,6 +212,7 @@ def _sweep_parser(sub) -> None:
     p.add_argument("--dask", default=None, metavar="local:N", help="run on a Dask LocalCluster of N workers")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at tcp://HOST:PORT")
     p.add_argument("--time-limit", type=float, default=None, help="seconds per solve")
+    p.add_argument("--no-verify", action="store_true", help="skip sol.verify() (about as long as the solve)")
     p.add_argument("--out", "-o", default="octrans-output/sweep", help="results folder (re-running resumes it)")
     p.add_argument("--resume", action="store_true",
                    help="run only the cells not yet in --out (what a re-run always does; the flag says so)")

@@ -102,6 +102,11 @@ def test_sweep_rows_against_the_closed_form_and_resume(tmp_path):
     assert bigger.ran == 2 and len(bigger.rows) == 8
 
 
+def test_verify_can_be_skipped(tmp_path):
+    result = oc.sweep("zermelo", {"current": [0.5]}, nodes=10, verify=False, out=tmp_path, progress=False)
+    assert result.rows[0]["success"] and "propagation_error" not in result.rows[0]
+
+
 def test_a_cell_that_raises_is_a_row(tmp_path):
     # current >= speed: the zermelo factory raises DefinitionError for that cell only
     result = oc.sweep("zermelo", {"current": [0.5, 2.0]}, transcription="trapezoidal", nodes=10, out=tmp_path,

@@ -21,7 +21,7 @@ DEFAULT_OUT = "octrans-output/sweep"
 
 def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, out: str | Path = DEFAULT_OUT,
           chain: str | None = None, jobs: int = 1, dask: str | None = None, scheduler: str | None = None,
-          time_limit: float | None = None, progress: bool = True, **fixed: Any) -> SweepResult:
+          time_limit: float | None = None, verify: bool = True, progress: bool = True, **fixed: Any) -> SweepResult:
     """Solve ``problem`` on every combination of ``axes``; return the table of rows.
 
     Parameters
@@ -39,7 +39,9 @@ def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, out: str 
         already finished there are not run again.
     chain : str, optional
         An ordered axis along which each solve starts from its neighbour's solution
-        (continuation); each line of the chain is one task, so it stays on one worker.
+        (continuation); each line of the chain is one task, so it stays on one worker.  Measured
+        on the tether's current bound it is not faster and can end in another local optimum
+        (docs/sweeps.md): use it where a benchmark says it pays.
     jobs : int
         Local processes (default 1: in this process).
     dask, scheduler : str, optional
@@ -48,6 +50,9 @@ def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, out: str 
     time_limit : float, optional
         Seconds per solve, passed to the solver's own limit (IPOPT ``max_wall_time``, the
         SQP's ``time_limit``); a cell that hits it is a row with status ``time_limit``.
+    verify : bool
+        Check each solution with ``sol.verify()`` (propagation and constraints between the nodes)
+        and put its figures in the row; about as long as the solve itself.
     progress : bool
         Draw a progress bar and print a summary.
     """
@@ -58,7 +63,8 @@ def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, out: str 
     store = ResultStore(out)
     run_on = backend(jobs=jobs, dask=dask, scheduler=scheduler)
     try:
-        result = execute(grid, store, run_on, chain=chain, time_limit=time_limit, quiet=not progress)
+        result = execute(grid, store, run_on, chain=chain, time_limit=time_limit, verify=verify,
+                         quiet=not progress)
     finally:
         run_on.close()
     if progress:

@@ -26,6 +26,17 @@ TRACEBACK_CHARS = 2000
 PSEUDOSPECTRAL_DEGREE = 8
 
 
+@dataclass(frozen=True)
+class CellOptions:
+    """How a task solves its cells: the solver's time limit [s], warm starts along the task's
+    cells (a chain), and whether each solution is verified (``sol.verify()``, often as long as
+    the solve itself: 3.7 s against 3.0 s for the tether on 400 nodes)."""
+
+    time_limit: float | None = None
+    warm: bool = False
+    verify: bool = True
+
+
 @dataclass
 class CellResult:
     """A finished cell: its row and, if the solve returned one, the solution file's bytes."""
@@ -63,7 +74,7 @@ def _solution_bytes(sol) -> bytes:
         return path.read_bytes()
 
 
-def _figures(problem, sol) -> dict[str, Any]:
+def _figures(problem, sol, verify: bool) -> dict[str, Any]:
     st = sol.stats
     row: dict[str, Any] = {
         "status": sol.status.value, "success": bool(sol.success), "objective": float(sol.objective),
@@ -75,7 +86,7 @@ def _figures(problem, sol) -> dict[str, Any]:
     }
     if sol.mesh_history:
         row.update(meshes=len(sol.mesh_history), error_estimate=float(sol.error_estimate.max))
-    if sol.success:
+    if sol.success and verify:
         check = sol.verify()
         row.update(propagation_error=float(check.max_error), constraint_violation=float(check.constraint_violation),
                    verified=bool(check.ok))
@@ -87,7 +98,7 @@ def _figures(problem, sol) -> dict[str, Any]:
     return row
 
 
-def run_cell(cell: Cell, *, time_limit: float | None = None, guess=None, keep_solution: bool = True):
+def run_cell(cell: Cell, options: CellOptions = CellOptions(), guess=None):
     """Solve ``cell``; return ``(CellResult, solution or None)``, never raising."""
     t0 = time.perf_counter()
     row: dict[str, Any] = {"key": cell.key, **cell.values, "host": socket.gethostname(), "pid": os.getpid(),
@@ -96,15 +107,15 @@ def run_cell(cell: Cell, *, time_limit: float | None = None, guess=None, keep_so
     try:
         problem = api.problem(cell.problem, **dict(cell.params))
         args = solve_arguments(dict(cell.settings))
-        options = _time_limit_options(args.get("solver", "ipopt"), time_limit)
-        sol = api.solve(problem, **args, solver_options=options, guess=guess)
-        row.update(_figures(problem, sol))
+        limit = _time_limit_options(args.get("solver", "ipopt"), options.time_limit)
+        sol = api.solve(problem, **args, solver_options=limit, guess=guess)
+        row.update(_figures(problem, sol, options.verify))
     except Exception as exc:  # noqa: BLE001 - a cell's failure is a row, not the sweep's end
         row.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
                    traceback=traceback.format_exc()[-TRACEBACK_CHARS:])
     row["cell_time"] = time.perf_counter() - t0
     data = None
-    if keep_solution and sol is not None:
+    if sol is not None:
         try:
             data = _solution_bytes(sol)
         except Exception as exc:  # noqa: BLE001
@@ -112,14 +123,14 @@ def run_cell(cell: Cell, *, time_limit: float | None = None, guess=None, keep_so
     return CellResult(cell.key, row, data), sol
 
 
-def run_cells(cells: list[Cell], time_limit: float | None = None, warm: bool = False) -> list[CellResult]:
-    """Cells in order in one task; with ``warm`` each starts from the previous successful solution."""
+def run_cells(cells: list[Cell], options: CellOptions) -> list[CellResult]:
+    """Cells in order in one task; with ``options.warm`` each starts from the previous successful solution."""
     results, guess = [], None
     for position, cell in enumerate(cells):
-        result, sol = run_cell(cell, time_limit=time_limit, guess=guess if warm else None)
-        if warm:
+        result, sol = run_cell(cell, options, guess=guess if options.warm else None)
+        if options.warm:
             result.row["chain_position"] = position
         results.append(result)
-        if warm and sol is not None and sol.success:
+        if options.warm and sol is not None and sol.success:
             guess = sol
     return results

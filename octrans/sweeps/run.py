@@ -8,8 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import DefinitionError
-from .cell import CellResult, run_cells
+from .cell import CellOptions, CellResult, run_cells
 from .executors import Backend
 from .grid import Cell, Grid
 from .progress import Progress
@@ -57,8 +56,6 @@ def tasks(cells: list[Cell], grid: Grid, chain: str | None) -> list[list[Cell]]:
     """One task per cell, or with ``chain`` one per line along that axis (in the axis' order)."""
     if chain is None:
         return [[c] for c in cells]
-    if chain not in grid.axes:
-        raise DefinitionError(f"chain={chain!r} is not an axis of the sweep; its axes: {', '.join(grid.axes)}")
     order = {v: k for k, v in enumerate(grid.axes[chain])}
     lines: dict[tuple, list[Cell]] = {}
     for c in cells:
@@ -74,7 +71,7 @@ def _lost_rows(task: list[Cell], exc: BaseException) -> list[CellResult]:
 
 
 def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | None = None,
-            time_limit: float | None = None, quiet: bool = False, on_row=None) -> SweepResult:
+            time_limit: float | None = None, verify: bool = True, quiet: bool = False) -> SweepResult:
     """Run the grid's unfinished cells on ``backend``; rows go to ``store`` as they finish."""
     t0 = time.perf_counter()
     cells = grid.cells()
@@ -82,12 +79,13 @@ def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | No
     todo = [c for c in cells if c.key not in finished]
     queue = deque(tasks(todo, grid, chain))
     progress = Progress(len(todo), f"{grid.problem} sweep", quiet)
+    options = CellOptions(time_limit=time_limit, warm=chain is not None, verify=verify)
     running: dict = {}
     try:
         while queue or running:
             while queue and len(running) < backend.slots:
                 task = queue.popleft()
-                running[backend.executor.submit(run_cells, task, time_limit, chain is not None)] = task
+                running[backend.executor.submit(run_cells, task, options)] = task
             progress.update(running=len(running))
             done, _ = wait(list(running), return_when=FIRST_COMPLETED)
             for fut in done:
@@ -97,9 +95,7 @@ def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | No
                 except Exception as exc:  # noqa: BLE001 - recorded per cell, the sweep goes on
                     results = _lost_rows(task, exc)
                 for result in results:
-                    finished[result.key] = row = store.write(result)
-                    if on_row is not None:
-                        on_row(row)
+                    finished[result.key] = store.write(result)
                 store.write_tables(cells, finished)
                 progress.update(finished=len(results), failed=sum(failed(r.row) for r in results),
                                 running=len(running))
