@@ -20,6 +20,7 @@ nav:
   - The electrodynamic tether: tether.md
   - Pseudospectral schemes: pseudospectral.md
   - Method comparison: comparison.md
+  - Parameter sweeps: sweeps.md
   - Writing a plugin: plugins.md
   - API reference: api.md
 

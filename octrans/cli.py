@@ -97,7 +97,6 @@ def mesh_table(sol) -> str:
 
 def cmd_sweep(args) -> int:
     from .sweeps import parse_axis, sweep
-    from .sweeps.plot import plot_sweep
 
     axes, fixed = {}, {}
     given = list(args.param or [])
@@ -122,7 +121,7 @@ def cmd_sweep(args) -> int:
     print(result.table())
     print(f"wrote {Path(args.out) / 'results.csv'}, {Path(args.out) / 'results.md'} and the solutions")
     if args.plot:
-        path = plot_sweep(result, Path(args.out) / "sweep.png", value=args.plot_value, x=args.x, y=args.y)
+        path = result.plot(Path(args.out) / "sweep.png", value=args.plot_value, x=args.x, y=args.y)
         print(f"wrote {path}")
     return 0 if not result.failed else 1
 
@@ -219,7 +218,7 @@ def _sweep_parser(sub) -> None:
     p.add_argument("--restart", action="store_true", help="discard the rows already in --out and run every cell")
     p.add_argument("--plot", action="store_true", help="draw a value against the axes to OUT/sweep.png")
     p.add_argument("--plot-value", default=None, metavar="COLUMN",
-                   help="the value drawn: objective (default), or a report value such as report.delta_a_km")
+                   help="the value drawn (default: the problem's first report value, else the objective)")
     p.add_argument("--x", default=None, help="the axis along x (default: the first numeric axis)")
     p.add_argument("--y", default=None, help="a second axis: a heat map over x and y")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")

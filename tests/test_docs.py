@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
-TUTORIALS = ["getting-started.md", "tether.md", "pseudospectral.md", "solvers.md", "comparison.md", "refinement.md"]
+TUTORIALS = ["getting-started.md", "tether.md", "pseudospectral.md", "solvers.md", "comparison.md", "refinement.md",
+             "sweeps.md"]
 
 
 def code_blocks(path: Path) -> list[str]:

@@ -39,9 +39,12 @@ def choose_axes(result: SweepResult, x: str | None, y: str | None) -> tuple[str,
 
 
 def default_value(result: SweepResult) -> str:
-    """The only report value if the problem reports exactly one, else the objective."""
-    reports = sorted({k for r in result.rows for k in r if k.startswith("report.")})
-    return reports[0] if len(reports) == 1 else "objective"
+    """The problem's first report value (its headline figure, e.g. the tether's Δa), else the objective."""
+    for row in result.rows:
+        for key in row:
+            if key.startswith("report."):
+                return key
+    return "objective"
 
 
 def plot_sweep(result: SweepResult, path: str | Path, *, value: str | None = None, x: str | None = None,

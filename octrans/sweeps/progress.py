@@ -21,7 +21,7 @@ class Progress:
             self.running = running
         if self._bar is not None:
             self._bar.set_postfix_str(f"done {self.done}, failed {self.failed}, running {self.running}",
-                                      refresh=False)
+                                      refresh=not finished)  # update() redraws when cells finish
             self._bar.update(finished)
 
     def close(self) -> None:

@@ -42,6 +42,13 @@ class SweepResult:
         row = self.rows[row] if isinstance(row, int) else row
         return ResultStore(self.folder).solution(row["key"])
 
+    def plot(self, path: str | Path, *, value: str | None = None, x: str | None = None, y: str | None = None) -> Path:
+        """Draw ``value`` against ``x`` (lines per combination of the other axes), or a heat map over
+        ``x`` and ``y``, failed cells crossed out (:func:`octrans.sweeps.plot.plot_sweep`)."""
+        from .plot import plot_sweep
+
+        return plot_sweep(self, path, value=value, x=x, y=y)
+
     def table(self) -> str:
         """The rows as a Markdown table."""
         return markdown_table(self.rows, table_columns(self.cells, self.rows))
