@@ -221,6 +221,13 @@ def test_dask_grid_matches_the_local_table(tmp_path, cluster):
     assert again.ran == 0
 
 
+def test_dask_records_a_cell_that_raises(tmp_path, cluster):
+    result = oc.sweep("zermelo", {"current": [0.5, 2.0]}, nodes=10, out=tmp_path, scheduler=cluster.scheduler_address,
+                      progress=False)
+    assert [r["status"] for r in result.rows] == ["optimal", "error"]
+    assert "current must satisfy" in result.rows[1]["error"]
+
+
 def test_a_killed_worker_loses_no_cell(tmp_path):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "killed"
@@ -256,7 +263,7 @@ def test_unreachable_scheduler_is_a_clear_error_in_ten_seconds(tmp_path):
     t0 = time.perf_counter()
     with pytest.raises(oc.SweepError, match="could not reach the Dask scheduler at 'tcp://127.0.0.1:9'"):
         oc.sweep("zermelo", {"current": [0.1]}, scheduler="tcp://127.0.0.1:9", out=tmp_path, progress=False)
-    assert time.perf_counter() - t0 < 15.0
+    assert time.perf_counter() - t0 < 10.0
 
 
 def test_bad_dask_arguments(tmp_path, monkeypatch):

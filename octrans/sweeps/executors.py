@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import socket
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -22,8 +23,9 @@ from ..errors import DefinitionError, OctransError
 #: one thread per worker for every threading runtime numpy, scipy and CasADi may load
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                      "VECLIB_MAXIMUM_THREADS": "1", "NUMEXPR_NUM_THREADS": "1"}
-#: seconds to wait for a Dask scheduler before saying it cannot be reached
-CONNECT_TIMEOUT = 10.0
+#: seconds to wait for a Dask scheduler before saying it cannot be reached (the issue asks for
+#: a clear error within 10 s; the TCP probe and the client's handshake share this budget)
+CONNECT_TIMEOUT = 8.0
 #: times Dask re-runs a task whose worker died, before it gives the cell up (distributed's
 #: ``allowed-failures`` is 3 by default; a task's own exceptions are rows, so these are deaths)
 TASK_RETRIES = 2
@@ -95,17 +97,38 @@ def local_processes(jobs: int) -> Backend:
     return Backend(pool, jobs, f"{jobs} local processes", stack)
 
 
+def _unreachable(scheduler: str, why: str) -> SweepError:
+    return SweepError(f"could not reach the Dask scheduler at {scheduler!r} ({why}); is it running, and is the "
+                      "address tcp://HOST:PORT?")
+
+
+def _probe(scheduler: str) -> None:
+    """Open and close a TCP connection to a ``tcp://HOST:PORT`` scheduler: refused at once, or
+    timed out after :data:`CONNECT_TIMEOUT`, rather than inside the client."""
+    address = scheduler.removeprefix("tcp://")
+    host, _, port = address.rpartition(":")
+    if "://" in address or not port.isdigit():
+        return  # another protocol (tls://, ucx://, ...): left to distributed
+    try:
+        socket.create_connection((host.strip("[]") or "localhost", int(port)), timeout=CONNECT_TIMEOUT).close()
+    except OSError as exc:
+        raise _unreachable(scheduler, f"{type(exc).__name__}: {exc}") from None
+
+
+def _connect(distributed, scheduler: str):
+    _probe(scheduler)
+    try:
+        return distributed.Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except Exception as exc:  # noqa: BLE001 - whatever answered there is not a Dask scheduler we can use
+        raise _unreachable(scheduler, f"{type(exc).__name__}: {str(exc)[:200]}") from None
+
+
 def dask_cluster(*, dask: str | None = None, scheduler: str | None = None) -> Backend:
     """A ``LocalCluster`` (``dask="local:N"``) or the cluster at ``scheduler``."""
     distributed = _distributed()
     stack = contextlib.ExitStack()
     if scheduler is not None:
-        try:
-            client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise SweepError(f"could not reach the Dask scheduler at {scheduler!r} within {CONNECT_TIMEOUT:g} s "
-                             f"({type(exc).__name__}: {exc}); is it running, and is the address tcp://HOST:PORT?") \
-                from None
+        client = _connect(distributed, scheduler)
         description = f"Dask cluster at {scheduler}"
     else:
         n = _parse_local(dask)
