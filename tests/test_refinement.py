@@ -59,7 +59,7 @@ def test_estimate_predicts_the_true_error(scheme, mesh):
 
 
 def _reaching():
-    for name in ("brachistochrone", "double-integrator", "rocket-car"):
+    for name in ("brachistochrone", "double-integrator", "rocket-car", "parameter-fit", "linear-quadratic"):
         for scheme in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"):
             marks = []
             if (name, scheme) == ("rocket-car", "trapezoidal"):
@@ -80,6 +80,18 @@ def test_refinement_reaches_the_published_optimum(name, scheme):
     assert relative_error(name, sol.objective) < 1e-5
     hist = sol.mesh_history
     assert hist and hist[-1].size == sol.t.size and hist[-1].max_error == pytest.approx(sol.error_estimate.max)
+
+
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson", "hermite-simpson-separated"])
+def test_estimate_sees_the_quadrature_of_a_lagrange_term(scheme):
+    """The parameter fit (J = 1/80, analytic): the dynamics are integrated exactly, its error is
+    all the scheme's quadrature of the integrand.  Before the integrals counted, the estimate
+    was 1e-16 on every mesh; measured estimate / true error 1.0 (Hermite–Simpson) to 6.3."""
+    for nodes in (10, 20, 40):
+        sol = oc.solve(oc.problem("parameter-fit"), scheme, nodes=nodes)
+        ratio = sol.error_estimate.max / relative_error("parameter-fit", sol.objective)
+        assert 0.5 < ratio < 10.0, (nodes, ratio)
+    assert sol.error_estimate.state_names[-1] == "integral 0"
 
 
 @pytest.mark.parametrize("scheme", ["hermite-simpson", "lgr"])

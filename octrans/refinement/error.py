@@ -16,10 +16,13 @@ largest ``|x_hat - x|`` relative to ``1 + max_t |x_i(t)|``:
   integration of the dynamics on a larger point set (Patterson, Hager & Rao, *Optim. Control
   Appl. Meth.* 36 (2015) 398-421, Sec. 3; Dymos ``ph_adaptive/error_estimation.py``).
 
-The relative scale ``1 + max |x_i|`` is the one both references use.  Two additions, each
+The relative scale ``1 + max |x_i|`` is the one both references use.  Three additions, each
 measured to matter: the controls are those that make ``H_u = 0`` along the interpolated
-costates where ``H`` is convex in ``u`` (:func:`stationary_controls`), and the estimate is at
-least the path constraints' violation by the interpolants (:func:`path_violation`).
+costates where ``H`` is convex in ``u`` (:func:`stationary_controls`); the estimate is at
+least the path constraints' violation by the interpolants (:func:`path_violation`); and each
+integral ``q = int L dt`` of the objective counts as a state ``q' = L`` (Betts Sec. 4.7 treats
+the Lagrange term so), its error on an interval being the difference between the scheme's own
+quadrature there and ``L`` integrated along the interpolants (:func:`quadrature_error`).
 """
 from __future__ import annotations
 
@@ -86,15 +89,15 @@ def estimate_error(solution, ocp=None) -> ErrorEstimate:
     edges, degrees = scheme.error_intervals(solution.dense)
     edges = np.asarray(edges, dtype=float)
     m = int(np.max(degrees)) + EXTRA_POINTS
-    g, _ = legendre_gauss(m)
+    g, gw = legendre_gauss(m)
     s = np.concatenate([[-1.0], g])                 # the interval start and m Gauss points
     A = integration_matrix(s, np.concatenate([g, [1.0]]))
     a, b = edges[:-1], edges[1:]
     half = 0.5 * (b - a)
     K, n = a.size, s.size
     t_in = (a[:, None] + half[:, None] * (s[None, :] + 1.0)).ravel()         # (K n,)
-    X, U = scheme.dense_output(solution.dense, t_in)
-    U = stationary_controls(solution, ocp, edges, t_in, X, U)
+    X, U_interp = scheme.dense_output(solution.dense, t_in)
+    U = stationary_controls(solution, ocp, edges, t_in, X, U_interp)
     Xb, _ = scheme.dense_output(solution.dense, b)
     nx = X.shape[0]
     P = np.array([solution.parameters[name] for name in ocp.parameter_names], dtype=float)
@@ -106,7 +109,34 @@ def estimate_error(solution, ocp=None) -> ErrorEstimate:
     per_state = np.max(np.abs(x_hat - x_int), axis=2) / scale[:, None]
     values = np.max(per_state, axis=0) if nx else np.zeros(K)
     values = np.maximum(values, path_violation(ocp, X.reshape(nx, -1), U, P, t_in).reshape(K, n).max(axis=1))
-    return ErrorEstimate(edges=edges, values=values, per_state=per_state, state_names=tuple(ocp.state_names))
+    names = tuple(ocp.state_names)
+    if ocp.nq and "q_intervals" in solution.dense:
+        q_err = quadrature_error(ocp, solution.dense["q_intervals"], X.reshape(nx, -1), U_interp, P, t_in, half, gw)
+        per_state = np.vstack([per_state, q_err])
+        values = np.maximum(values, np.max(q_err, axis=0))
+        names += tuple(f"integral {i}" for i in range(ocp.nq))
+    return ErrorEstimate(edges=edges, values=values, per_state=per_state, state_names=names)
+
+
+def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
+    """``(nq, K)``: per interval, the error density of the scheme's quadrature of each integral.
+
+    ``e_k = int_k L dt - Q_k``, with ``L`` integrated along the scheme's own interpolants (the
+    controls' error is the states' part of the estimate) by the Gauss rule of the estimate's points (the interval start excluded) and ``Q_k`` the scheme's quadrature
+    there (``dense``'s ``q_intervals``), divided by the interval's share ``h_k / T`` of the
+    horizon and by ``int |L| dt``: the largest value bounds the relative error of the whole
+    integral, ``|sum_k e_k| / int |L| <= max_k``, however many intervals there are.  (Relative
+    to ``1 + |q|`` and per interval, as for a state, the estimate stayed at 2e-7 on the
+    trapezoidal parameter fit while its objective, 1/80, was 3e-4 off.)
+    """
+    nq, K = ocp.nq, half.size
+    n = t.size // K
+    L = np.asarray(ocp.L.map(t.size)(X, U, np.repeat(P[:, None], t.size, axis=1), t[None, :])).reshape(nq, K, n)
+    exact = half[None, :] * (L[:, :, 1:] @ weights)
+    magnitude = np.sum(half[None, :] * (np.abs(L[:, :, 1:]) @ weights), axis=1)           # int |L| dt
+    Q = np.asarray(q_intervals, dtype=float).reshape(nq, K)
+    share = np.where(half > 0, half / max(np.sum(half), 1e-300), np.inf)
+    return np.abs(exact - Q) / share[None, :] / np.maximum(magnitude, 1e-300)[:, None]
 
 
 def path_violation(ocp, X, U, P, t) -> np.ndarray:

@@ -260,7 +260,8 @@ class LocalCollocation(Transcription):
             L_nodes = np.asarray(ocp.L.map(N)(X, U, np.repeat(P[:, None], N, axis=1), T[None, :])) if ocp.nq else np.zeros((0, N))
             hamiltonian = phi_q @ L_nodes + np.sum(lam * f_nodes, axis=0)
 
-        dense = {"t": T, "x": X, "u": U, "xdot": f_nodes, "phi_q": phi_q}
+        dense = {"t": T, "x": X, "u": U, "xdot": f_nodes, "phi_q": phi_q,
+                 "q_intervals": np.asarray(Qk).reshape(ocp.nq, N - 1)}  # the scheme's quadrature per interval
         if self.midpoint_variables:
             dense["xm"], dense["um"] = mid
         return Solution.from_parts(

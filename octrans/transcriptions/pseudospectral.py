@@ -529,7 +529,9 @@ class LegendrePseudospectral(Transcription):
             L_s = np.asarray(ocp.L.map(M.n_support)(X, Us, Ps, Ts[None, :])) if ocp.nq else np.zeros((0, M.n_support))
             hamiltonian = phi_q @ L_s + np.sum(costates * f_s, axis=0)
 
+        q_segments = span * (Lc @ self._segment_weights()) if ocp.nq else np.zeros((0, M.segments))
         dense = {"t": Ts, "x": X, "uc": U, "xdot": f_s, "breaks": t0 + span * self.breaks, "phi_q": phi_q,
+                 "q_intervals": q_segments,
                  "degree": np.array(self.degrees, dtype=float),
                  "u_lower": ocp.u_bounds[0], "u_upper": ocp.u_bounds[1]}
         return Solution.from_parts(
