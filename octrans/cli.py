@@ -166,6 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on the Dask cluster at tcp://HOST:PORT")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     p.add_argument("--reference-nodes", type=int, default=None)
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="refine each cell from --nodes until the error estimate is below this: work to an accuracy")
     p.add_argument("--out", "-o", default="octrans-output/compare")
     p.set_defaults(func=cmd_compare)
     _sweep_parser(sub)

@@ -41,6 +41,8 @@ class Case:
     solve_time: float
     evaluation_time: float
     status: str
+    meshes: int = 0                          # with tolerance=: the meshes the refinement solved
+    error_estimate: float = float("nan")     # with tolerance=: the final mesh's estimate
 
 
 def mesh_arguments(transcription: str, nodes: int, degree: int = PSEUDOSPECTRAL_DEGREE) -> dict[str, int]:
@@ -82,11 +84,13 @@ def compare(problem: str, transcriptions: Sequence[str] = ("trapezoidal", "hermi
             params: dict[str, Any] | None = None, degree: int = PSEUDOSPECTRAL_DEGREE, jobs: int = 1,
             dask: str | None = None, scheduler: str | None = None,
             out: str | Path = "octrans-output/compare", reference_nodes: int | None = None,
-            figures: bool = True, progress: bool = True) -> list[Case]:
+            figures: bool = True, progress: bool = True, tolerance: float | None = None) -> list[Case]:
     """Run the grid (a sweep, :mod:`octrans.sweeps`); write ``table.csv``, ``table.md`` and figures to ``out``.
 
     The cells are kept in ``out`` as a sweep keeps them, so a second run into the same folder
-    solves only what is missing; ``jobs``, ``dask`` and ``scheduler`` say where they run.
+    solves only what is missing; ``jobs``, ``dask`` and ``scheduler`` say where they run.  With
+    ``tolerance=`` each cell refines its mesh from ``nodes`` until the error estimate is below it
+    (``oc.solve(..., tolerance=)``): schemes compared by the work to reach an accuracy.
     """
     params = dict(params or {})
     for t in transcriptions:
@@ -101,8 +105,8 @@ def compare(problem: str, transcriptions: Sequence[str] = ("trapezoidal", "hermi
     out.mkdir(parents=True, exist_ok=True)
     ref, ref_kind = reference_value(problem, params, out, reference_nodes or 8 * max(nodes))
     axes = {"transcription": list(transcriptions), "solver": list(solvers), "nodes": [int(n) for n in nodes]}
-    result = sweep(problem, axes, out=out, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress,
-                   degree=degree, **params)
+    fixed = {"degree": degree, **params, **({"tolerance": tolerance} if tolerance is not None else {})}
+    result = sweep(problem, axes, out=out, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress, **fixed)
     cases = [_case(problem, row, ref) for row in result.rows]
     print(f"reference {ref:.12g} ({ref_kind})")
     write_tables(cases, out, ref, ref_kind)
@@ -122,11 +126,15 @@ def _number(row: dict, key: str) -> float:
 def _case(problem: str, row: dict, ref: float) -> Case:
     """A comparison row from a sweep row (a cell that raised has NaN figures)."""
     objective = _number(row, "objective")
+    refined = "total_wall_time" in row  # a refinement's work is all its meshes'
+    iterations, wall = (row.get("total_iterations"), row["total_wall_time"]) if refined else \
+        (row.get("iterations"), row.get("wall_time"))
     return Case(problem, row["transcription"], row["solver"], int(row.get("points") or row["nodes"]), objective,
                 abs(objective - ref) / max(abs(ref), 1e-300), _number(row, "propagation_error"),
                 _number(row, "hamiltonian_spread"), int(row.get("variables") or 0), int(row.get("constraints") or 0),
-                int(row.get("iterations") or 0), _number(row, "wall_time"), _number(row, "transcribe_time"),
-                _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"])
+                int(iterations or 0), _number({"w": wall}, "w"), _number(row, "transcribe_time"),
+                _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"],
+                int(row.get("meshes") or 0), _number(row, "error_estimate"))
 
 
 #: samples of each control in the controls figure
@@ -148,7 +156,7 @@ def _traces(result) -> dict[tuple, dict]:
 
 COLUMNS = ("transcription", "solver", "nodes", "objective", "error", "propagation_error", "hamiltonian_spread",
            "variables", "constraints", "iterations", "wall_time", "transcribe_time", "solve_time",
-           "evaluation_time", "status")
+           "evaluation_time", "status", "meshes", "error_estimate")
 
 
 def write_tables(cases: list[Case], out: Path, ref: float, ref_kind: str) -> str:
@@ -157,14 +165,17 @@ def write_tables(cases: list[Case], out: Path, ref: float, ref_kind: str) -> str
         w.writerow(COLUMNS)
         for c in cases:
             w.writerow([getattr(c, k) for k in COLUMNS])
+    refined = any(c.meshes for c in cases)
     lines = [f"Reference objective {ref:.12g} ({ref_kind}).", "",
              ("| scheme | solver | nodes | objective | rel. error | propagation | H spread | vars | cons | iters | "
-              "time [s] | transcribe | solve | evaluations | status |"), "|" + "---|" * 15]
+              "time [s] | transcribe | solve | evaluations | status |" + (" meshes | estimate |" if refined else "")),
+             "|" + "---|" * (17 if refined else 15)]
     for c in cases:
         lines.append(f"| {c.transcription} | {c.solver} | {c.nodes} | {c.objective:.10g} | {c.error:.1e} | "
                      f"{c.propagation_error:.1e} | {c.hamiltonian_spread:.1e} | {c.variables} | {c.constraints} | "
                      f"{c.iterations} | {c.wall_time:.3f} | {c.transcribe_time:.3f} | {c.solve_time:.3f} | "
-                     f"{c.evaluation_time:.3f} | {c.status} |")
+                     f"{c.evaluation_time:.3f} | {c.status} |"
+                     + (f" {c.meshes} | {c.error_estimate:.1e} |" if refined else ""))
     text = "\n".join(lines) + "\n"
     (out / "table.md").write_text(text)
     print(text)
@@ -213,6 +224,6 @@ def main_args(args) -> int:
     compare(args.problem, [s for s in args.transcriptions.split(",") if s], [s for s in args.solvers.split(",") if s],
             [int(n) for n in args.nodes.split(",") if n], params=params, degree=args.degree, jobs=args.jobs,
             dask=args.dask, scheduler=args.scheduler, out=args.out, reference_nodes=args.reference_nodes,
-            progress=not args.quiet)
+            progress=not args.quiet, tolerance=args.tolerance)
     return 0
 

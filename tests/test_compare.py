@@ -45,3 +45,15 @@ def test_compare_bad_arguments(tmp_path):
         compare("brachistochrone", ["rk4"], ["ipopt"], [10], out=tmp_path)
     with pytest.raises(oc.DefinitionError, match="nodes"):
         compare("brachistochrone", ["trapezoidal"], ["ipopt"], [1], out=tmp_path)
+
+
+def test_compare_with_tolerance_reports_the_work_to_an_accuracy(tmp_path):
+    cases = compare("brachistochrone", ["trapezoidal", "hermite-simpson", "lgr"], ["ipopt"], [10], out=tmp_path,
+                    figures=False, tolerance=1e-7, progress=False)
+    for c in cases:
+        assert c.status == "optimal" and c.meshes >= 2 and c.error_estimate <= 1e-7
+        assert c.error < 1e-6  # against the cycloid
+    by = {c.transcription: c for c in cases}
+    # fourth order needs far fewer points than second order for the same accuracy (measured 44 and 3747)
+    assert by["hermite-simpson"].nodes * 10 < by["trapezoidal"].nodes
+    assert "| meshes | estimate |" in (tmp_path / "table.md").read_text()

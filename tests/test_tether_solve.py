@@ -62,12 +62,16 @@ def test_bad_tether_arguments():
 
 def test_reproduce_end_to_end(tmp_path):
     r = subprocess.run([sys.executable, "-m", "octrans", "reproduce", "--nodes", "40", "--out", str(tmp_path),
-                        "--quiet"], capture_output=True, text=True, timeout=600)
+                        "--quiet", "--tolerance", "1e-3", "--max-mesh-iterations", "2"],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     for name in ("fig1-boost.png", "fig2-deboost.png", "table.md", "table.csv",
                  "tether-boost-rigid.npz", "tether-deboost-librating.npz"):
         assert (tmp_path / name).exists(), name
     assert "| boost, librating |" in r.stdout and "+229.6" in r.stdout  # ours beside the paper's
+    # the refinement from 40 nodes (two meshes, far from 1e-3) is reported as such, not as converged
+    assert "Mesh refinement to tolerance=0.001" in (tmp_path / "table.md").read_text()
+    assert r.stdout.count("| 2 | optimal_inaccurate |") == 4
     sol = oc.load(tmp_path / "tether-boost-librating.npz")
     assert sol.success and sol.stats["variables"] == 40 * 11
 

@@ -84,8 +84,10 @@ def _figures(problem, sol, verify: bool) -> dict[str, Any]:
         "constraints": st.get("constraints"), "hamiltonian_spread": sol.hamiltonian_spread,
         "message": sol.message,
     }
-    if sol.mesh_history:
-        row.update(meshes=len(sol.mesh_history), error_estimate=float(sol.error_estimate.max))
+    if sol.mesh_history:  # a refinement: its work is every mesh's
+        row.update(meshes=len(sol.mesh_history), error_estimate=float(sol.error_estimate.max),
+                   total_iterations=sum(r.iterations for r in sol.mesh_history),
+                   total_wall_time=sum(r.wall_time for r in sol.mesh_history))
     if sol.success and verify:
         check = sol.verify()
         row.update(propagation_error=float(check.max_error), constraint_violation=float(check.constraint_violation),

@@ -128,9 +128,47 @@ def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
     plt.close(fig)
 
 
+def discretisation_study(solutions: dict, nodes: int, refine: list[int], **solve) -> str:
+    """Each case on the finer uniform meshes ``refine``, each warm-started from the last: a table."""
+    lines = ["| case | " + " | ".join(f"Δa at {n} nodes [km]" for n in [nodes, *refine]) + " |",
+             "|---|" + "---|" * (len(refine) + 1)]
+    for maneuver, librations in CASES:
+        problem, sol = solutions[(maneuver, librations)]
+        values = [problem.report(sol)["delta_a_km"]]
+        guess = sol
+        for n in refine:
+            print(f"refining {case_label(maneuver, librations)} on {n} nodes ...", flush=True)
+            _, fine = solve_case(maneuver, librations, n, guess=guess, verbose=False, **solve)
+            values.append(problem.report(fine)["delta_a_km"])
+            guess = fine
+        lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")
+    return "\n".join(lines)
+
+
+def tolerance_study(solutions: dict, nodes: int, tolerance: float, *, solver: str = "ipopt",
+                    solver_options: dict | None = None, max_mesh_iterations: int = 10) -> str:
+    """Each case refined by ``oc.solve(..., tolerance=)`` from its ``nodes``-node solution: a table
+    of Δa beside the paper's and the uniform mesh's, with what the refinement reached."""
+    lines = [f"| case | Δa, {nodes} nodes [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
+             "time [s] |", "|---|" + "---|" * 8]
+    for maneuver, librations in CASES:
+        problem, sol = solutions[(maneuver, librations)]
+        label = case_label(maneuver, librations)
+        print(f"refining {label} to tolerance {tolerance:g} ...", flush=True)
+        t0 = time.perf_counter()
+        fine = oc.solve(problem, "hermite-simpson", nodes=nodes, guess=sol, tolerance=tolerance, solver=solver,
+                        solver_options=solver_options, max_mesh_iterations=max_mesh_iterations)
+        elapsed = time.perf_counter() - t0
+        print(f"  {fine.status}: {fine.message}", flush=True)
+        lines.append(f"| {label} | {problem.report(sol)['delta_a_km']:+.2f} | {problem.report(fine)['delta_a_km']:+.2f} | "
+                     f"{PAPER[(maneuver, librations)]['delta_a_km']:+.1f} | {fine.error_estimate.max:.1e} | "
+                     f"{fine.t.size} | {len(fine.mesh_history)} | {fine.status} | {elapsed:.1f} |")
+    return "\n".join(lines)
+
+
 def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, field_radius: str = "orbit",
               refine: list[int] | None = None, solver: str = "ipopt", solver_options: dict | None = None,
-              verbose: bool = True) -> int:
+              verbose: bool = True, tolerance: float | None = None, max_mesh_iterations: int = 10) -> int:
     """Solve the paper's four cases, print the table, write figures and solution files to ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -158,32 +196,23 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
         for label, r in rows:
             w.writerow([label, *r.values()])
 
-    refine_table = ""
-    if refine:
-        lines = ["| case | " + " | ".join(f"Δa at {n} nodes [km]" for n in [nodes, *refine]) + " |",
-                 "|---|" + "---|" * (len(refine) + 1)]
-        for maneuver, librations in CASES:
-            problem, sol = solutions[(maneuver, librations)]
-            values = [problem.report(sol)["delta_a_km"]]
-            guess = sol
-            for n in refine:
-                print(f"refining {case_label(maneuver, librations)} on {n} nodes ...", flush=True)
-                _, fine = solve_case(maneuver, librations, n, field_radius=field_radius, solver=solver,
-                                     solver_options=solver_options, guess=guess, verbose=False)
-                values.append(problem.report(fine)["delta_a_km"])
-                guess = fine
-            lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")
-        refine_table = "\n".join(lines)
+    refine_table = discretisation_study(solutions, nodes, refine, field_radius=field_radius, solver=solver,
+                                        solver_options=solver_options) if refine else ""
+    tolerance_table = tolerance_study(solutions, nodes, tolerance, solver=solver, solver_options=solver_options,
+                                      max_mesh_iterations=max_mesh_iterations) if tolerance else ""
 
     text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, ""]
     if refine_table:
         text += ["## Discretisation study (warm-started refinements)", "", refine_table, ""]
+    if tolerance_table:
+        text += [f"## Mesh refinement to tolerance={tolerance:g}", "", tolerance_table, ""]
     (out / "table.md").write_text("\n".join(text))
     print()
     print(table)
-    if refine_table:
-        print()
-        print(refine_table)
+    for extra in (refine_table, tolerance_table):
+        if extra:
+            print()
+            print(extra)
     print()
     print(f"total time {time.perf_counter() - t_all:.1f} s")
     print(f"wrote figures, table and solutions to {out.resolve()}")
@@ -202,11 +231,16 @@ def _add_arguments(p) -> None:
                    help="also solve on these node counts to show the discretisation error (e.g. 800 1600)")
     p.add_argument("--solver", default="ipopt")
     p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="also refine each case from its --nodes solution until the error estimate is below this "
+                        "(e.g. 1e-5) and print the refined Δa beside the paper's and the uniform mesh's")
+    p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes each --tolerance refinement may solve")
 
 
 def _run(args) -> int:
     return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
-                     solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet)
+                     solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet,
+                     tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
 
 
 #: ``octrans reproduce``, registered in pyproject.toml under ``octrans.commands``
