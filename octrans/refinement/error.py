@@ -123,11 +123,13 @@ def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
 
     ``e_k = int_k L dt - Q_k``, with ``L`` integrated along the scheme's own interpolants (the
     controls' error is the states' part of the estimate) by the Gauss rule of the estimate's points (the interval start excluded) and ``Q_k`` the scheme's quadrature
-    there (``dense``'s ``q_intervals``), divided by the interval's share ``h_k / T`` of the
-    horizon and by ``int |L| dt``: the largest value bounds the relative error of the whole
-    integral, ``|sum_k e_k| / int |L| <= max_k``, however many intervals there are.  (Relative
-    to ``1 + |q|`` and per interval, as for a state, the estimate stayed at 2e-7 on the
-    trapezoidal parameter fit while its objective, 1/80, was 3e-4 off.)
+    there (``dense``'s ``q_intervals``), times the number of intervals ``K`` and relative to
+    ``int |L| dt``: the largest value bounds the relative error of the whole integral,
+    ``|sum_k e_k| / int |L| <= max_k``, each interval allowed an equal share.  (Per interval and
+    relative to ``1 + |q|``, as for a state, the estimate stayed at 2e-7 on the trapezoidal
+    parameter fit while its objective, 1/80, was 3e-4 off; a share by length instead of an
+    equal one halved the intervals at the shared-capacity kink for ever, where the error of an
+    interval falls only as h^2.)
     """
     nq, K = ocp.nq, half.size
     n = t.size // K
@@ -135,8 +137,8 @@ def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
     exact = half[None, :] * (L[:, :, 1:] @ weights)
     magnitude = np.sum(half[None, :] * (np.abs(L[:, :, 1:]) @ weights), axis=1)           # int |L| dt
     Q = np.asarray(q_intervals, dtype=float).reshape(nq, K)
-    share = np.where(half > 0, half / max(np.sum(half), 1e-300), np.inf)
-    return np.abs(exact - Q) / share[None, :] / np.maximum(magnitude, 1e-300)[:, None]
+    intervals = max(int(np.count_nonzero(half > 0)), 1)   # a zero-length interval (a jump) has no error
+    return intervals * np.abs(exact - Q) / np.maximum(magnitude, 1e-300)[:, None]
 
 
 def path_violation(ocp, X, U, P, t) -> np.ndarray:
