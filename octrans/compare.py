@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +43,7 @@ class Case:
     status: str
     meshes: int = 0                          # with tolerance=: the meshes the refinement solved
     error_estimate: float = float("nan")     # with tolerance=: the final mesh's estimate
+    report: dict = field(default_factory=dict)  # the problem's own report values (Problem.add_report)
 
 
 def mesh_arguments(transcription: str, nodes: int, degree: int = PSEUDOSPECTRAL_DEGREE) -> dict[str, int]:
@@ -134,7 +135,8 @@ def _case(problem: str, row: dict, ref: float) -> Case:
                 _number(row, "hamiltonian_spread"), int(row.get("variables") or 0), int(row.get("constraints") or 0),
                 int(iterations or 0), _number({"w": wall}, "w"), _number(row, "transcribe_time"),
                 _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"],
-                int(row.get("meshes") or 0), _number(row, "error_estimate"))
+                int(row.get("meshes") or 0), _number(row, "error_estimate"),
+                {k.removeprefix("report."): v for k, v in row.items() if k.startswith("report.")})
 
 
 #: samples of each control in the controls figure
@@ -160,11 +162,12 @@ COLUMNS = ("transcription", "solver", "nodes", "objective", "error", "propagatio
 
 
 def write_tables(cases: list[Case], out: Path, ref: float, ref_kind: str) -> str:
+    reports = list(dict.fromkeys(k for c in cases for k in c.report))
     with open(out / "table.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(COLUMNS)
+        w.writerow([*COLUMNS, *(f"report.{k}" for k in reports)])
         for c in cases:
-            w.writerow([getattr(c, k) for k in COLUMNS])
+            w.writerow([getattr(c, k) for k in COLUMNS] + [c.report.get(k, "") for k in reports])
     refined = any(c.meshes for c in cases)
     lines = [f"Reference objective {ref:.12g} ({ref_kind}).", "",
              ("| scheme | solver | nodes | objective | rel. error | propagation | H spread | vars | cons | iters | "
