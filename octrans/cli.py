@@ -111,13 +111,15 @@ def cmd_sweep(args) -> int:
             fixed[name] = values[0]
         else:
             axes[name] = values
-    if args.restart:
-        from .sweeps import ResultStore
-
-        ResultStore(args.out).clear()
-    result = sweep(args.problem, axes, out=args.out, chain=args.chain, jobs=args.jobs, dask=args.dask,
+    if args.resume and args.restart:
+        raise OctransError("--resume runs what is missing and --restart runs everything: give one of them")
+    for flag in ("x", "y"):
+        name = getattr(args, flag)
+        if name is not None and name not in axes:
+            raise OctransError(f"--{flag} {name!r} is not an axis of the sweep; its axes: {', '.join(axes) or '(none)'}")
+    result = sweep(args.problem, axes, fixed=fixed, out=args.out, chain=args.chain, jobs=args.jobs, dask=args.dask,
                    scheduler=args.scheduler, time_limit=args.time_limit, verify=not args.no_verify,
-                   progress=not args.quiet, **fixed)
+                   restart=args.restart, progress=not args.quiet)
     print(result.table())
     print(f"wrote {Path(args.out) / 'results.csv'}, {Path(args.out) / 'results.md'} and the solutions")
     if args.plot:

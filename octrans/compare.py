@@ -1,9 +1,9 @@
 """Method comparison: every scheme × solver × mesh on a problem, against a reference.
 
 ``octrans compare PROBLEM --transcriptions a,b --solvers x,y --nodes 20,40,80`` or
-:func:`compare` from Python.  The reference is the problem's known optimum where its plugin
-publishes one (``KNOWN_OPTIMA`` in the plugin module), else a converged Hermite–Simpson
-solution on a fine mesh, computed once and cached in the output folder.
+:func:`compare` from Python, run as a sweep (:mod:`octrans.sweeps`).  The reference is the
+problem's ``known_optimum`` where its plugin sets one for the parameters, else a converged
+Hermite–Simpson solution on a fine mesh, computed once and cached in the output folder.
 """
 from __future__ import annotations
 
@@ -19,8 +19,11 @@ import numpy as np
 from . import api, registry
 from .errors import DefinitionError
 from .sweeps import sweep
+from .sweeps.cell import PSEUDOSPECTRAL_DEGREE
 
-PSEUDOSPECTRAL_DEGREE = 8
+#: the reference mesh when none is given: this many times the finest compared mesh, solved from
+#: a first solve on an eighth of it (at least REFERENCE_COARSEST nodes)
+REFERENCE_FACTOR, REFERENCE_COARSEST = 8, 20
 
 
 @dataclass
@@ -46,14 +49,6 @@ class Case:
     report: dict = field(default_factory=dict)  # the problem's own report values (Problem.add_report)
 
 
-def mesh_arguments(transcription: str, nodes: int, degree: int = PSEUDOSPECTRAL_DEGREE) -> dict[str, int]:
-    """``nodes=`` for local schemes; about ``nodes`` collocation points for pseudospectral ones."""
-    cls = registry.lookup("transcription", transcription)
-    if "nodes" in cls.mesh_arguments:
-        return {"nodes": int(nodes)}
-    return {"segments": max(1, round(nodes / degree)), "degree": degree}
-
-
 def known_optimum(problem_name: str, params: dict) -> float | None:
     """The problem's own ``known_optimum`` for these parameters, if its plugin knows one."""
     return api.problem(problem_name, **params).known_optimum
@@ -72,7 +67,7 @@ def reference_value(problem_name: str, params: dict, out: Path, nodes: int) -> t
             return float(data["objective"]), f"Hermite–Simpson on {nodes} nodes (cached)"
     print(f"reference: solving {problem_name} with Hermite–Simpson on {nodes} nodes ...", flush=True)
     problem = api.problem(problem_name, **params)
-    coarse = api.solve(problem, "hermite-simpson", nodes=max(nodes // 8, 20))
+    coarse = api.solve(problem, "hermite-simpson", nodes=max(nodes // REFERENCE_FACTOR, REFERENCE_COARSEST))
     sol = api.solve(problem, "hermite-simpson", nodes=nodes, guess=coarse if coarse.success else None)
     if not sol.success:
         raise DefinitionError(f"the reference solve failed ({sol.status}): {sol.message}")
@@ -104,10 +99,10 @@ def compare(problem: str, transcriptions: Sequence[str] = ("trapezoidal", "hermi
         raise DefinitionError(f"jobs must be >= 1, got {jobs}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ref, ref_kind = reference_value(problem, params, out, reference_nodes or 8 * max(nodes))
+    ref, ref_kind = reference_value(problem, params, out, reference_nodes or REFERENCE_FACTOR * max(nodes))
     axes = {"transcription": list(transcriptions), "solver": list(solvers), "nodes": [int(n) for n in nodes]}
     fixed = {"degree": degree, **params, **({"tolerance": tolerance} if tolerance is not None else {})}
-    result = sweep(problem, axes, out=out, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress, **fixed)
+    result = sweep(problem, axes, fixed=fixed, out=out, jobs=jobs, dask=dask, scheduler=scheduler, progress=progress)
     cases = [_case(problem, row, ref) for row in result.rows]
     print(f"reference {ref:.12g} ({ref_kind})")
     write_tables(cases, out, ref, ref_kind)
@@ -131,7 +126,7 @@ def _case(problem: str, row: dict, ref: float) -> Case:
     iterations, wall = (row.get("total_iterations"), row["total_wall_time"]) if refined else \
         (row.get("iterations"), row.get("wall_time"))
     return Case(problem, row["transcription"], row["solver"], int(row.get("points") or row["nodes"]), objective,
-                abs(objective - ref) / max(abs(ref), 1e-300), _number(row, "propagation_error"),
+                abs(objective - ref) / max(abs(ref), np.finfo(float).tiny), _number(row, "propagation_error"),
                 _number(row, "hamiltonian_spread"), int(row.get("variables") or 0), int(row.get("constraints") or 0),
                 int(iterations or 0), _number({"w": wall}, "w"), _number(row, "transcribe_time"),
                 _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"],

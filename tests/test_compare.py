@@ -4,12 +4,16 @@ import sys
 
 import pytest
 
-from octrans.compare import compare, mesh_arguments
+from octrans.compare import compare
+from octrans.sweeps.cell import solve_arguments
 
 
 def test_mesh_arguments():
-    assert mesh_arguments("trapezoidal", 40) == {"nodes": 40}
-    assert mesh_arguments("lgr", 40, degree=8) == {"segments": 5, "degree": 8}
+    """``nodes=`` means nodes for a local scheme, about that many points for a pseudospectral one."""
+    assert solve_arguments({"transcription": "trapezoidal", "nodes": 40, "degree": 8}) == \
+        {"transcription": "trapezoidal", "nodes": 40}
+    assert solve_arguments({"transcription": "lgr", "nodes": 40, "degree": 8}) == \
+        {"transcription": "lgr", "segments": 5, "degree": 8}
 
 
 def test_compare_reports_orders(tmp_path):

@@ -87,7 +87,7 @@ def test_sweep_rows_against_the_closed_form_and_resume(tmp_path):
         assert row["status"] == "optimal"
         assert abs(row["objective"] - _zermelo_tf(row["current"])) < ZERMELO_DIGITS
         assert row["known_optimum"] == pytest.approx(_zermelo_tf(row["current"]), rel=1e-15)
-        assert row["error"] < ZERMELO_DIGITS and row["verified"]
+        assert row["relative_error"] < ZERMELO_DIGITS and row["verified"]
     sol = result.solution(3)
     assert sol.objective == result.rows[3]["objective"]
     table = list(__import__("csv").DictReader(open(tmp_path / "results.csv")))
@@ -114,7 +114,7 @@ def test_a_cell_that_raises_is_a_row(tmp_path):
     ok, bad = result.rows
     assert ok["status"] == "optimal"
     assert bad["status"] == "error" and not bad["success"]
-    assert "DefinitionError" in bad["error"] and "current must satisfy" in bad["error"]
+    assert "DefinitionError" in bad["exception"] and "current must satisfy" in bad["exception"]
     assert "Traceback" in bad["traceback"]
     assert result.failed == [bad]
     assert json.loads((tmp_path / "cells" / f"{bad['key']}.json").read_text())["status"] == "error"
@@ -225,7 +225,7 @@ def test_dask_records_a_cell_that_raises(tmp_path, cluster):
     result = oc.sweep("zermelo", {"current": [0.5, 2.0]}, nodes=10, out=tmp_path, scheduler=cluster.scheduler_address,
                       progress=False)
     assert [r["status"] for r in result.rows] == ["optimal", "error"]
-    assert "current must satisfy" in result.rows[1]["error"]
+    assert "current must satisfy" in result.rows[1]["exception"]
 
 
 def test_a_killed_worker_loses_no_cell(tmp_path):
@@ -330,3 +330,67 @@ def test_result_store_is_whole_after_write(tmp_path):
     assert store.done() == set()
     Path(tmp_path / "cells" / ".x.json.123.tmp").write_text("{half")
     assert store.done() == set()  # a temporary file is not a finished cell
+
+
+# ----------------------------------------------------------------------------- review fixes
+def test_keys_do_not_depend_on_order_int_or_float_or_fixed():
+    a = Grid("zermelo", {"current": [0, 0.5], "speed": [1, 2]}).cells()
+    b = Grid("zermelo", {"speed": [1.0, 2.0], "current": [0.0, 0.5]}).cells()
+    assert {c.key for c in a} == {c.key for c in b}
+    one = Grid("zermelo", {"current": [0.5]}, {"speed": 2}).cells()[0]
+    assert one.key in {c.key for c in a}
+    assert parse_values("tolerance", "1e-3:1e-5:3:log")[-1] == 1e-5  # rounded, so a typed 1e-5 is the same cell
+    with pytest.raises(oc.DefinitionError, match="repeats a value"):
+        Grid("zermelo", {"current": [0.5, 0.50]})
+
+
+def test_restart_runs_everything_again(tmp_path):
+    axes = {"current": [0.1, 0.2]}
+    oc.sweep("zermelo", axes, nodes=10, out=tmp_path, progress=False)
+    again = oc.sweep("zermelo", axes, nodes=10, out=tmp_path, restart=True, progress=False)
+    assert again.ran == 2 and again.skipped == 0
+
+
+def test_a_failing_report_keeps_the_solve(tmp_path, monkeypatch):
+    import octrans.api
+
+    build = octrans.api.problem
+
+    def with_reports(name, **params):
+        p = build(name, **params)
+        p.add_report(lambda sol: {"series": np.linspace(0.0, 1.0, 3)})  # an array: saved as a list
+        p.add_report(lambda sol: 1 / 0)
+        return p
+
+    monkeypatch.setattr(octrans.api, "problem", with_reports)
+    (row,) = oc.sweep("zermelo", {"current": [0.5]}, nodes=10, out=tmp_path, progress=False).rows
+    assert row["status"] == "optimal" and row["verified"]
+    assert "ZeroDivisionError" in row["report_error"]
+
+
+def test_lost_tasks_are_retried_by_the_next_run(tmp_path, monkeypatch):
+    import octrans.sweeps.run as run
+
+    def lost(task, options):
+        raise RuntimeError("worker died")
+
+    monkeypatch.setattr(run, "run_cells", lost)
+    first = oc.sweep("zermelo", {"current": [0.1, 0.2]}, nodes=10, out=tmp_path, progress=False)
+    assert [r["status"] for r in first.rows] == ["lost", "lost"] and "worker died" in first.rows[0]["exception"]
+    assert not list((tmp_path / "cells").glob("*.json"))
+    monkeypatch.undo()
+    second = oc.sweep("zermelo", {"current": [0.1, 0.2]}, nodes=10, out=tmp_path, progress=False)
+    assert second.ran == 2 and not second.failed
+
+
+def test_time_limit_needs_a_solver_that_has_one(tmp_path, monkeypatch):
+    from octrans.solvers.ipopt import Ipopt
+
+    monkeypatch.setattr(Ipopt, "time_limit_option", None)
+    with pytest.raises(oc.SweepError, match="solver 'ipopt' has no time limit option"):
+        oc.sweep("zermelo", {"current": [0.1]}, time_limit=5.0, out=tmp_path)
+
+
+def test_a_parameter_named_like_a_sweep_argument_goes_through_fixed(tmp_path):
+    with pytest.raises(oc.DefinitionError, match="no parameter 'out'"):
+        oc.sweep("zermelo", {"current": [0.1]}, fixed={"out": 1.0}, out=tmp_path)

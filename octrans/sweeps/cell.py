@@ -1,8 +1,9 @@
 """Running one cell of a sweep (or a warm-started chain of cells): a row of figures.
 
-This is the code a worker runs.  It never raises: a problem that fails to build, a solve
-that throws, a report that breaks — each is a row with ``status = "error"`` and the
-exception's text in ``error``, so one bad cell neither stops the sweep nor is lost.
+This is the code a worker runs.  It never raises: a problem that fails to build or a solve
+that throws is a row with ``status = "error"`` and the exception's text in ``exception``; a
+``verify()`` or report that throws leaves the solve's figures and adds ``verify_error`` or
+``report_error``.  One bad cell neither stops the sweep nor is lost.
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .. import api, registry
 from .grid import Cell
 
@@ -24,6 +27,8 @@ TRACEBACK_CHARS = 2000
 #: the mesh of a pseudospectral scheme given ``nodes=`` in a sweep: segments of this degree
 #: (the same rule as ``octrans compare``)
 PSEUDOSPECTRAL_DEGREE = 8
+#: what ``oc.solve`` uses when a cell names no scheme or solver
+DEFAULT_TRANSCRIPTION, DEFAULT_SOLVER = "hermite-simpson", "ipopt"
 
 
 @dataclass(frozen=True)
@@ -50,7 +55,7 @@ def solve_arguments(settings: dict[str, Any]) -> dict[str, Any]:
     """``oc.solve`` keywords from a cell's settings; ``nodes=`` means about that many points."""
     args = {k: settings[k] for k in ("transcription", "solver", "segments", "degree", "tolerance") if k in settings}
     if "nodes" in settings:
-        cls = registry.lookup("transcription", args.get("transcription", "hermite-simpson"))
+        cls = registry.lookup("transcription", args.get("transcription", DEFAULT_TRANSCRIPTION))
         if "nodes" in cls.mesh_arguments:  # a degree beside nodes is for the pseudospectral cells only
             args.pop("degree", None)
             args["nodes"] = int(settings["nodes"])
@@ -74,7 +79,8 @@ def _solution_bytes(sol) -> bytes:
         return path.read_bytes()
 
 
-def _figures(problem, sol, verify: bool) -> dict[str, Any]:
+def _figures(problem, sol) -> dict[str, Any]:
+    """The generic figures of a solution (status, objective, work, refinement)."""
     st = sol.stats
     row: dict[str, Any] = {
         "status": sol.status.value, "success": bool(sol.success), "objective": float(sol.objective),
@@ -88,20 +94,33 @@ def _figures(problem, sol, verify: bool) -> dict[str, Any]:
         row.update(meshes=len(sol.mesh_history), error_estimate=float(sol.error_estimate.max),
                    total_iterations=sum(r.iterations for r in sol.mesh_history),
                    total_wall_time=sum(r.wall_time for r in sol.mesh_history))
-    if sol.success and verify:
-        check = sol.verify()
-        row.update(propagation_error=float(check.max_error), constraint_violation=float(check.constraint_violation),
-                   verified=bool(check.ok))
     if problem.known_optimum is not None:
         ref = float(problem.known_optimum)
-        row.update(known_optimum=ref, error=abs(sol.objective - ref) / max(abs(ref), 1e-300))
-    for name, value in problem.report(sol).items():
-        row[f"report.{name}"] = value
+        row.update(known_optimum=ref, relative_error=abs(sol.objective - ref) / max(abs(ref), np.finfo(float).tiny))
+    return row
+
+
+def _checks(problem, sol, verify: bool) -> dict[str, Any]:
+    """``verify()`` figures and the problem's report values; a check that raises is recorded
+    beside the solve's figures (``verify_error``, ``report_error``), which it does not spoil."""
+    row: dict[str, Any] = {}
+    if sol.success and verify:
+        try:
+            check = sol.verify()
+            row.update(propagation_error=float(check.max_error),
+                       constraint_violation=float(check.constraint_violation), verified=bool(check.ok))
+        except Exception as exc:  # noqa: BLE001
+            row["verify_error"] = f"{type(exc).__name__}: {exc}"
+    try:
+        row.update({f"report.{name}": value for name, value in problem.report(sol).items()})
+    except Exception as exc:  # noqa: BLE001
+        row["report_error"] = f"{type(exc).__name__}: {exc}"
     return row
 
 
 def run_cell(cell: Cell, options: CellOptions = CellOptions(), guess=None):
-    """Solve ``cell``; return ``(CellResult, solution or None)``, never raising."""
+    """Solve ``cell``; return ``(CellResult, solution or None)``, never raising (a solution
+    whose file cannot be written is still a row, with ``solution_error``)."""
     t0 = time.perf_counter()
     row: dict[str, Any] = {"key": cell.key, **cell.values, "host": socket.gethostname(), "pid": os.getpid(),
                            "warm_start": guess is not None}
@@ -109,11 +128,12 @@ def run_cell(cell: Cell, options: CellOptions = CellOptions(), guess=None):
     try:
         problem = api.problem(cell.problem, **dict(cell.params))
         args = solve_arguments(dict(cell.settings))
-        limit = _time_limit_options(args.get("solver", "ipopt"), options.time_limit)
+        limit = _time_limit_options(args.get("solver", DEFAULT_SOLVER), options.time_limit)
         sol = api.solve(problem, **args, solver_options=limit, guess=guess)
-        row.update(_figures(problem, sol, options.verify))
+        row.update(_figures(problem, sol))
+        row.update(_checks(problem, sol, options.verify))
     except Exception as exc:  # noqa: BLE001 - a cell's failure is a row, not the sweep's end
-        row.update(status="error", success=False, error=f"{type(exc).__name__}: {exc}",
+        row.update(status="error", success=False, exception=f"{type(exc).__name__}: {exc}",
                    traceback=traceback.format_exc()[-TRACEBACK_CHARS:])
     row["cell_time"] = time.perf_counter() - t0
     data = None

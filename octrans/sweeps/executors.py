@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import os
 import socket
+import time
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
@@ -26,6 +27,10 @@ SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_N
 #: seconds to wait for a Dask scheduler before saying it cannot be reached (the issue asks for
 #: a clear error within 10 s; the TCP probe and the client's handshake share this budget)
 CONNECT_TIMEOUT = 8.0
+#: the TCP probe's part of :data:`CONNECT_TIMEOUT`
+PROBE_SHARE = 0.5
+#: characters of the client's exception kept in the error message
+MESSAGE_CHARS = 200
 #: times Dask re-runs a task whose worker died, before it gives the cell up (distributed's
 #: ``allowed-failures`` is 3 by default; a task's own exceptions are rows, so these are deaths)
 TASK_RETRIES = 2
@@ -77,24 +82,35 @@ def _parse_local(dask: str) -> int:
     return int(count)
 
 
-def local_processes(jobs: int) -> Backend:
-    """``jobs`` spawned processes, each started with one BLAS thread."""
-    stack = contextlib.ExitStack()
-    if jobs == 1:
-        return Backend(InlineExecutor(), 1, "this process", stack)
-    saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
-    os.environ.update(SINGLE_THREAD_ENV)  # inherited by the spawned children, then restored
+@contextlib.contextmanager
+def _environment(values: dict[str, str]):
+    """``values`` set in this process's environment while the block runs, then restored."""
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
     try:
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
-        pool.submit(int, 0).result()  # start the workers while the environment is set
+        yield
     finally:
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
-    stack.callback(pool.shutdown, cancel_futures=True)
-    return Backend(pool, jobs, f"{jobs} local processes", stack)
+
+
+def local_processes(jobs: int) -> Backend:
+    """``jobs`` spawned processes, each started with one BLAS thread.
+
+    The pool starts its processes as tasks arrive, so the single-thread environment stays set
+    in this process (whose own BLAS is loaded already) for the pool's lifetime.  Spawned, not
+    forked: a script that calls a parallel sweep needs the ``if __name__ == "__main__":`` guard.
+    """
+    if jobs == 1:
+        return Backend(InlineExecutor(), 1, "this process", contextlib.ExitStack())
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_environment(SINGLE_THREAD_ENV))
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
+        stack.callback(pool.shutdown, wait=False, cancel_futures=True)
+        return Backend(pool, jobs, f"{jobs} local processes", stack.pop_all())
 
 
 def _unreachable(scheduler: str, why: str) -> SweepError:
@@ -102,45 +118,46 @@ def _unreachable(scheduler: str, why: str) -> SweepError:
                       "address tcp://HOST:PORT?")
 
 
-def _probe(scheduler: str) -> None:
+def _probe(scheduler: str, timeout: float) -> None:
     """Open and close a TCP connection to a ``tcp://HOST:PORT`` scheduler: refused at once, or
-    timed out after :data:`CONNECT_TIMEOUT`, rather than inside the client."""
+    timed out, rather than inside the client."""
     address = scheduler.removeprefix("tcp://")
     host, _, port = address.rpartition(":")
     if "://" in address or not port.isdigit():
         return  # another protocol (tls://, ucx://, ...): left to distributed
     try:
-        socket.create_connection((host.strip("[]") or "localhost", int(port)), timeout=CONNECT_TIMEOUT).close()
+        socket.create_connection((host.strip("[]") or "localhost", int(port)), timeout=timeout).close()
     except OSError as exc:
         raise _unreachable(scheduler, f"{type(exc).__name__}: {exc}") from None
 
 
 def _connect(distributed, scheduler: str):
-    _probe(scheduler)
+    """A client of the scheduler, the probe and the handshake within :data:`CONNECT_TIMEOUT` in all."""
+    deadline = time.monotonic() + CONNECT_TIMEOUT
+    _probe(scheduler, CONNECT_TIMEOUT * PROBE_SHARE)
     try:
-        return distributed.Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        return distributed.Client(scheduler, timeout=max(deadline - time.monotonic(), 1.0), set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - whatever answered there is not a Dask scheduler we can use
-        raise _unreachable(scheduler, f"{type(exc).__name__}: {str(exc)[:200]}") from None
+        raise _unreachable(scheduler, f"{type(exc).__name__}: {str(exc)[:MESSAGE_CHARS]}") from None
 
 
 def dask_cluster(*, dask: str | None = None, scheduler: str | None = None) -> Backend:
     """A ``LocalCluster`` (``dask="local:N"``) or the cluster at ``scheduler``."""
     distributed = _distributed()
-    stack = contextlib.ExitStack()
-    if scheduler is not None:
-        client = _connect(distributed, scheduler)
-        description = f"Dask cluster at {scheduler}"
-    else:
-        n = _parse_local(dask)
-        cluster = stack.enter_context(distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-            env=SINGLE_THREAD_ENV))
-        client = distributed.Client(cluster, set_as_default=False)
-        description = f"Dask LocalCluster of {n} workers"
-    stack.callback(client.close)
-    slots = max(1, sum(client.nthreads().values()))
-    executor = client.get_executor(retries=TASK_RETRIES, pure=False)
-    return Backend(executor, slots, description, stack)
+    with contextlib.ExitStack() as stack:
+        if scheduler is not None:
+            client = _connect(distributed, scheduler)
+            description = f"Dask cluster at {scheduler}"
+        else:
+            n = _parse_local(dask)
+            cluster = stack.enter_context(distributed.LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", env=SINGLE_THREAD_ENV))
+            client = distributed.Client(cluster, set_as_default=False)
+            description = f"Dask LocalCluster of {n} workers"
+        stack.callback(client.close)
+        slots = max(1, sum(client.nthreads().values()))
+        executor = client.get_executor(retries=TASK_RETRIES, pure=False)
+        return Backend(executor, slots, description, stack.pop_all())
 
 
 def backend(*, jobs: int = 1, dask: str | None = None, scheduler: str | None = None) -> Backend:

@@ -33,6 +33,9 @@ SOLVE_AXES = ("transcription", "solver", "nodes", "segments", "degree", "toleran
 
 #: the short hash that makes a cell's file name unique (hex digits of SHA-1 of its settings)
 KEY_DIGITS = 12
+#: significant digits a number keeps in a cell's key and in a range's values, so that 2 and 2.0,
+#: or a log range's 9.999999999999999e-06 and a typed 1e-5, are the same cell
+KEY_SIGNIFICANT = 12
 
 
 def _literal(text: str) -> Any:
@@ -85,7 +88,22 @@ def _range(name: str, text: str, parts: list[str]) -> tuple:
         raise DefinitionError(f"--param {name}={text}: the fourth field of a range may only be 'log', got {spacing!r}")
     if isinstance(start, int) and isinstance(stop, int) and np.allclose(values, np.round(values)):
         return tuple(int(round(v)) for v in values)
-    return tuple(float(v) for v in values)
+    return tuple(_rounded(float(v)) for v in values)
+
+
+def _rounded(value: float) -> float:
+    return float(f"{value:.{KEY_SIGNIFICANT}g}")
+
+
+def _key_value(value: Any) -> Any:
+    """A value as a cell's key sees it: every real number a float of :data:`KEY_SIGNIFICANT` digits."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, numbers.Real):
+        return _rounded(float(value))
+    if isinstance(value, (tuple, list)):
+        return [_key_value(v) for v in value]
+    return repr(value)
 
 
 def parse_axis(text: str) -> tuple[str, tuple]:
@@ -98,11 +116,11 @@ def parse_axis(text: str) -> tuple[str, tuple]:
 
 
 def _plain(value: Any) -> Any:
-    """A value as JSON has it (numpy scalars become Python numbers, tuples lists)."""
+    """A value with numpy scalars turned into Python numbers (tuples stay tuples: hashable)."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, (tuple, list)):
-        return [_plain(v) for v in value]
+        return type(value)(_plain(v) for v in value)
     return value
 
 
@@ -116,8 +134,11 @@ class Cell:
 
     @property
     def key(self) -> str:
-        """A file-name-safe id, the same for the same problem, parameters and settings."""
-        blob = json.dumps([self.problem, _plain(list(self.params)), _plain(list(self.settings))], sort_keys=True)
+        """A file-name-safe id, the same for the same problem, parameters and settings in any
+        order, swept or fixed (numbers compared to :data:`KEY_SIGNIFICANT` digits).  A value left
+        at the factory's default and the same value given are different cells."""
+        values = sorted((k, _key_value(v)) for k, v in (*self.params, *self.settings))
+        blob = json.dumps([self.problem, values])
         return f"{self.problem}-{hashlib.sha1(blob.encode()).hexdigest()[:KEY_DIGITS]}"
 
     @property
@@ -147,7 +168,11 @@ class Grid:
                 raise DefinitionTypeError(f"axis {name!r} needs a sequence of values, got {values!r}")
             if len(values) == 0:
                 raise DefinitionError(f"axis {name!r} has no values")
-            self.axes[name] = tuple(_plain(v) for v in values)
+            values = tuple(_plain(v) for v in values)
+            keys = [json.dumps(_key_value(v)) for v in values]
+            if len(set(keys)) < len(keys):
+                raise DefinitionError(f"axis {name!r} repeats a value: {list(values)}")
+            self.axes[name] = values
         self.fixed = {k: _plain(v) for k, v in (fixed or {}).items()}
         both = sorted(set(self.axes) & set(self.fixed))
         if both:

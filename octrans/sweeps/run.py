@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, wait
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,7 +15,8 @@ from .progress import Progress
 from .store import ResultStore, markdown_table, table_columns
 
 def failed(row: dict[str, Any]) -> bool:
-    """A cell that raised (status ``error``) or whose solve did not succeed."""
+    """A cell that raised (status ``error``), was lost with its worker (``lost``) or whose solve
+    did not succeed."""
     return not row.get("success")
 
 
@@ -63,18 +64,19 @@ def tasks(cells: list[Cell], grid: Grid, chain: str | None) -> list[list[Cell]]:
     """One task per cell, or with ``chain`` one per line along that axis (in the axis' order)."""
     if chain is None:
         return [[c] for c in cells]
-    order = {v: k for k, v in enumerate(grid.axes[chain])}
+    order = {repr(v): k for k, v in enumerate(grid.axes[chain])}
     lines: dict[tuple, list[Cell]] = {}
     for c in cells:
         rest = tuple((k, repr(v)) for k, v in c.values.items() if k != chain)
         lines.setdefault(rest, []).append(c)
-    return [sorted(line, key=lambda c: order[c.values[chain]]) for line in lines.values()]
+    return [sorted(line, key=lambda c: order[repr(c.values[chain])]) for line in lines.values()]
 
 
-def _lost_rows(task: list[Cell], exc: BaseException) -> list[CellResult]:
-    """Rows for cells whose task itself failed (a worker died too often, a broken pool)."""
-    return [CellResult(c.key, {"key": c.key, **c.values, "status": "error", "success": False,
-                               "error": f"{type(exc).__name__}: {exc}"}) for c in task]
+def _lost_rows(task: list[Cell], exc: BaseException) -> dict[str, dict[str, Any]]:
+    """Rows for cells whose task itself failed (a worker died too often, a broken pool): shown in
+    this run's table with status ``lost``, but not written to ``cells/``, so a re-run retries them."""
+    return {c.key: {"key": c.key, **c.values, "status": "lost", "success": False,
+                    "exception": f"{type(exc).__name__}: {exc}"} for c in task}
 
 
 def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | None = None,
@@ -92,15 +94,25 @@ def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | No
         while queue or running:
             while queue and len(running) < backend.slots:
                 task = queue.popleft()
-                running[backend.executor.submit(run_cells, task, options)] = task
+                try:
+                    running[backend.executor.submit(run_cells, task, options)] = task
+                except BrokenExecutor as exc:  # the pool died: what is left is lost for this run
+                    for t in (task, *queue):
+                        finished.update(_lost_rows(t, exc))
+                    queue.clear()
             progress.update(running=len(running))
+            if not running:
+                break
             done, _ = wait(list(running), return_when=FIRST_COMPLETED)
             for fut in done:
                 task = running.pop(fut)
                 try:
                     results = fut.result()
                 except Exception as exc:  # noqa: BLE001 - recorded per cell, the sweep goes on
-                    results = _lost_rows(task, exc)
+                    lost = _lost_rows(task, exc)
+                    finished.update(lost)
+                    progress.update(finished=len(lost), failed=len(lost), running=len(running))
+                    continue
                 for result in results:
                     finished[result.key] = store.write(result)
                 store.write_tables(cells, finished)

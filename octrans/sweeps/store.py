@@ -26,10 +26,10 @@ from .cell import CellResult
 from .grid import Cell
 
 #: columns that lead the table, in this order, when present (the cell's values come first)
-LEADING = ("status", "objective", "error", "iterations", "points", "cell_time", "solve_time",
+LEADING = ("status", "objective", "relative_error", "iterations", "points", "cell_time", "solve_time",
            "propagation_error", "constraint_violation", "verified", "error_estimate", "meshes")
 #: columns left out of the Markdown table (they stay in results.csv and cells/*.json)
-MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "transcribe_time", "success", "warm_start",
+MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "verify_error", "report_error", "transcribe_time", "success", "warm_start",
                    "chain_position", "hamiltonian_spread", "known_optimum", "solution_error", "wall_time",
                    "evaluation_time", "variables", "constraints")
 
@@ -50,10 +50,15 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 
 def _json_value(value: Any) -> Any:
+    """A value JSON can hold: arrays as lists, numpy scalars as numbers, nan/inf as strings."""
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)  # JSON has no nan/inf; "nan" reads back through float()
-    if hasattr(value, "item"):
-        return _json_value(value.item())
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return _json_value(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [_json_value(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _json_value(v) for k, v in value.items()}
     return value
 
 
@@ -126,11 +131,15 @@ def table_columns(cells: list[Cell], rows: list[dict[str, Any]]) -> list[str]:
     return [*names, *lead, *reports, *rest]
 
 
+#: the widest text in a Markdown table cell; longer ones end in "..."
+MARKDOWN_TEXT = 60
+
+
 def _cell_text(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
-    if isinstance(value, str) and len(value) > 60:
-        return value[:57] + "..."
+    if isinstance(value, str) and len(value) > MARKDOWN_TEXT:
+        return value[:MARKDOWN_TEXT - 3] + "..."
     return "" if value is None else str(value).replace("|", "/")
 
 
