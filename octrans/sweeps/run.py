@@ -79,6 +79,30 @@ def _lost_rows(task: list[Cell], exc: BaseException) -> dict[str, dict[str, Any]
                     "exception": f"{type(exc).__name__}: {exc}"} for c in task}
 
 
+def _fill(queue: deque, running: dict, backend: Backend, options: CellOptions, finished: dict) -> None:
+    """Submit tasks until every slot is busy; if the pool is broken, what is left is lost."""
+    while queue and len(running) < backend.slots:
+        task = queue.popleft()
+        try:
+            running[backend.executor.submit(run_cells, task, options)] = task
+        except BrokenExecutor as exc:
+            for t in (task, *queue):
+                finished.update(_lost_rows(t, exc))
+            queue.clear()
+
+
+def _collect(fut, task: list[Cell], store: ResultStore, finished: dict) -> tuple[int, int]:
+    """Write a finished task's rows (or record its cells as lost); return (cells, failed)."""
+    try:
+        results = fut.result()
+    except Exception as exc:  # noqa: BLE001 - recorded per cell, the sweep goes on
+        finished.update(_lost_rows(task, exc))
+        return len(task), len(task)
+    for result in results:
+        finished[result.key] = store.write(result)
+    return len(results), sum(failed(r.row) for r in results)
+
+
 def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | None = None,
             time_limit: float | None = None, verify: bool = True, quiet: bool = False) -> SweepResult:
     """Run the grid's unfinished cells on ``backend``; rows go to ``store`` as they finish."""
@@ -92,32 +116,15 @@ def execute(grid: Grid, store: ResultStore, backend: Backend, *, chain: str | No
     running: dict = {}
     try:
         while queue or running:
-            while queue and len(running) < backend.slots:
-                task = queue.popleft()
-                try:
-                    running[backend.executor.submit(run_cells, task, options)] = task
-                except BrokenExecutor as exc:  # the pool died: what is left is lost for this run
-                    for t in (task, *queue):
-                        finished.update(_lost_rows(t, exc))
-                    queue.clear()
+            _fill(queue, running, backend, options, finished)
             progress.update(running=len(running))
             if not running:
                 break
             done, _ = wait(list(running), return_when=FIRST_COMPLETED)
             for fut in done:
-                task = running.pop(fut)
-                try:
-                    results = fut.result()
-                except Exception as exc:  # noqa: BLE001 - recorded per cell, the sweep goes on
-                    lost = _lost_rows(task, exc)
-                    finished.update(lost)
-                    progress.update(finished=len(lost), failed=len(lost), running=len(running))
-                    continue
-                for result in results:
-                    finished[result.key] = store.write(result)
+                n, n_failed = _collect(fut, running.pop(fut), store, finished)
                 store.write_tables(cells, finished)
-                progress.update(finished=len(results), failed=sum(failed(r.row) for r in results),
-                                running=len(running))
+                progress.update(finished=n, failed=n_failed, running=len(running))
     finally:
         progress.close()
         rows = store.write_tables(cells, finished, markdown=True)
