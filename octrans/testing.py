@@ -14,13 +14,44 @@ from typing import Any
 
 import numpy as np
 
+#: the cycloid through (0, 10) and (10, 5) with g = 9.80665 (Bryson & Ho 1975, Sec. 2.7)
 BRACHISTOCHRONE_TF = 1.8016031224530813
+#: standard gravity of the brachistochrone [m/s^2]
+GRAVITY = 9.80665
 
 
-def _problem(name: str):
-    from . import api
+def brachistochrone():
+    """Minimum-time slide from (0, 10) to (10, 5) (the contract's own copy: octrans' checks
+    depend on no problem plugin)."""
+    from .problem import Problem
 
-    return api.problem(name)
+    p = Problem("brachistochrone")
+    x = p.state("x", initial=0.0, final=10.0)
+    y = p.state("y", initial=10.0, final=5.0)
+    v = p.state("v", initial=0.0, bounds=(0.0, None))
+    theta = p.control("theta", bounds=(0.0, np.pi), guess=np.pi / 2)
+    p.final_time(guess=2.0, bounds=(0.1, 10.0))
+    p.dynamics({x: v * np.sin(theta), y: -v * np.cos(theta), v: GRAVITY * np.cos(theta)})
+    p.minimize(p.tf)
+    return p
+
+
+def linear_quadratic():
+    """``min 1/2 int_0^1 (x^2 + u^2) dt``, ``x' = u``, ``x(0) = 1``: ``x = cosh(1 - t) / cosh 1``."""
+    from .problem import Problem
+
+    p = Problem("linear-quadratic")
+    x = p.state("x", initial=1.0)
+    u = p.control("u")
+    p.final_time(1.0)
+    p.dynamics({x: u})
+    p.minimize(p.integral(0.5 * (x**2 + u**2)))
+    return p
+
+
+def linear_quadratic_state(t) -> np.ndarray:
+    """The optimal state of :func:`linear_quadratic` (Riccati ``P = tanh(1 - t)``)."""
+    return np.cosh(1.0 - np.asarray(t, dtype=float)) / np.cosh(1.0)
 
 
 def contradictory_problem():
@@ -58,7 +89,7 @@ def check_transcription(cls, mesh: dict[str, Any] | None = None, *, solver: str 
     assert cls.order is None or isinstance(cls.order, int), "Transcription.order must be an int or None"
     assert isinstance(cls.mesh_arguments, tuple) and cls.mesh_arguments, "mesh_arguments must be a non-empty tuple"
     mesh = dict(mesh or ({"nodes": 40} if "nodes" in cls.mesh_arguments else {"segments": 4, "degree": 8}))
-    sol = api.solve(_problem("brachistochrone"), cls(**mesh), solver=solver)
+    sol = api.solve(brachistochrone(), cls(**mesh), solver=solver)
     assert sol.success, f"{cls.name}: brachistochrone failed: {sol.message}"
     err = abs(sol.objective - BRACHISTOCHRONE_TF) / BRACHISTOCHRONE_TF
     assert err < 1e-3, f"{cls.name}: brachistochrone objective {sol.objective} is {err:.1e} from the optimum"
@@ -80,14 +111,11 @@ def check_transcription(cls, mesh: dict[str, Any] | None = None, *, solver: str 
         assert all(np.array_equal(a[k], b[k]) for k in a), f"{cls.name}: dense output changed by save/load"
     out = {"brachistochrone_error": err, "propagation_error": check.max_error}
     if isinstance(cls.order, int) and meshes:
-        from octrans_textbook import linear_quadratic, linear_quadratic_solution
-
         hs, es = [], []
         for m in meshes:
             s = api.solve(linear_quadratic(), cls(**m), solver=solver, solver_options={"tol": 1e-13} if solver == "ipopt" else None)
-            exact = linear_quadratic_solution(s.t)
             hs.append(1.0 / (s.t.size - 1))
-            es.append(np.max(np.abs(s.states["x"] - exact["x"])))
+            es.append(np.max(np.abs(s.states["x"] - linear_quadratic_state(s.t))))
         slope = float(np.polyfit(np.log(hs), np.log(es), 1)[0])
         assert abs(slope - cls.order) < 0.3, f"{cls.name}: measured order {slope:.2f}, declared {cls.order}"
         out["measured_order"] = slope
@@ -127,7 +155,7 @@ def check_solver(cls, **options: Any) -> dict[str, float]:
     assert res.status == Status.OPTIMAL, f"{cls.name}: HS071 status {res.status}"
     assert abs(res.f - 17.0140173) < 1e-6 * 17.0140173, f"{cls.name}: HS071 objective {res.f}"
     assert res.lam_x[0] < 0, f"{cls.name}: multiplier of the active lower bound z1 >= 1 must be negative"
-    sol = api.solve(_problem("brachistochrone"), "hermite-simpson", nodes=30, solver=cls(**options))
+    sol = api.solve(brachistochrone(), "hermite-simpson", nodes=30, solver=cls(**options))
     assert sol.success and abs(sol.objective - BRACHISTOCHRONE_TF) < 1e-5 * BRACHISTOCHRONE_TF, \
         f"{cls.name}: brachistochrone {sol.status} {sol.objective}"
     bad = api.solve(contradictory_problem(), "trapezoidal", nodes=15, solver=cls(**options))
