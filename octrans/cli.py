@@ -116,7 +116,8 @@ def cmd_sweep(args) -> int:
     for flag in ("x", "y"):
         name = getattr(args, flag)
         if name is not None and name not in axes:
-            raise OctransError(f"--{flag} {name!r} is not an axis of the sweep; its axes: {', '.join(axes) or '(none)'}")
+            raise OctransError(f"--{flag} {name!r} is not an axis of the sweep; "
+                               f"its axes: {', '.join(axes) or '(none)'}")
     result = sweep(args.problem, axes, fixed=fixed, out=args.out, chain=args.chain, jobs=args.jobs, dask=args.dask,
                    scheduler=args.scheduler, time_limit=args.time_limit, verify=not args.no_verify,
                    restart=args.restart, progress=not args.quiet)

@@ -72,6 +72,8 @@ def test_reproduce_end_to_end(tmp_path):
     # the refinement from 40 nodes (two meshes, far from 1e-3) is reported as such, not as converged
     assert "Mesh refinement to tolerance=0.001" in (tmp_path / "table.md").read_text()
     assert r.stdout.count("| 2 | optimal_inaccurate |") == 4
+    refined = oc.load(tmp_path / "tether-boost-rigid-refined.npz")
+    assert len(refined.mesh_history) == 2
     sol = oc.load(tmp_path / "tether-boost-librating.npz")
     assert sol.success and sol.stats["variables"] == 40 * 11
 

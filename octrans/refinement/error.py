@@ -119,10 +119,12 @@ def estimate_error(solution, ocp=None) -> ErrorEstimate:
 
 
 def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
-    """``(nq, K)``: per interval, the error density of the scheme's quadrature of each integral.
+    """``(nq, K)``: per interval, the scheme's quadrature error of each integral, scaled so that
+    the largest value bounds the whole integral's relative error.
 
     ``e_k = int_k L dt - Q_k``, with ``L`` integrated along the scheme's own interpolants (the
-    controls' error is the states' part of the estimate) by the Gauss rule of the estimate's points (the interval start excluded) and ``Q_k`` the scheme's quadrature
+    controls' error is the states' part of the estimate) by the Gauss rule of the estimate's
+    points (the interval start excluded) and ``Q_k`` the scheme's quadrature
     there (``dense``'s ``q_intervals``), times the number of intervals ``K`` and relative to
     ``int |L| dt``: the largest value bounds the relative error of the whole integral,
     ``|sum_k e_k| / int |L| <= max_k``, each interval allowed an equal share.  (Per interval and

@@ -29,7 +29,8 @@ from .grid import Cell
 LEADING = ("status", "objective", "relative_error", "iterations", "points", "cell_time", "solve_time",
            "propagation_error", "constraint_violation", "verified", "error_estimate", "meshes")
 #: columns left out of the Markdown table (they stay in results.csv and cells/*.json)
-MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "verify_error", "report_error", "transcribe_time", "success", "warm_start",
+MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "verify_error", "report_error", "transcribe_time",
+                   "success", "warm_start",
                    "chain_position", "hamiltonian_spread", "known_optimum", "solution_error", "wall_time",
                    "evaluation_time", "variables", "constraints")
 

@@ -145,10 +145,11 @@ def discretisation_study(solutions: dict, nodes: int, refine: list[int], **solve
     return "\n".join(lines)
 
 
-def tolerance_study(solutions: dict, nodes: int, tolerance: float, *, solver: str = "ipopt",
+def tolerance_study(solutions: dict, nodes: int, tolerance: float, out: Path, *, solver: str = "ipopt",
                     solver_options: dict | None = None, max_mesh_iterations: int = 10) -> str:
     """Each case refined by ``oc.solve(..., tolerance=)`` from its ``nodes``-node solution: a table
-    of Δa beside the paper's and the uniform mesh's, with what the refinement reached."""
+    of Δa beside the paper's and the uniform mesh's, with what the refinement reached; the refined
+    solutions (with their mesh history) are saved to ``out`` as ``tether-...-refined.npz``."""
     lines = [f"| case | Δa, {nodes} nodes [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
              "time [s] |", "|---|" + "---|" * 8]
     for maneuver, librations in CASES:
@@ -160,7 +161,9 @@ def tolerance_study(solutions: dict, nodes: int, tolerance: float, *, solver: st
                         solver_options=solver_options, max_mesh_iterations=max_mesh_iterations)
         elapsed = time.perf_counter() - t0
         print(f"  {fine.status}: {fine.message}", flush=True)
-        lines.append(f"| {label} | {problem.report(sol)['delta_a_km']:+.2f} | {problem.report(fine)['delta_a_km']:+.2f} | "
+        fine.save(out / f"{case_slug(maneuver, librations)}-refined.npz")
+        coarse_da, fine_da = problem.report(sol)["delta_a_km"], problem.report(fine)["delta_a_km"]
+        lines.append(f"| {label} | {coarse_da:+.2f} | {fine_da:+.2f} | "
                      f"{PAPER[(maneuver, librations)]['delta_a_km']:+.1f} | {fine.error_estimate.max:.1e} | "
                      f"{fine.t.size} | {len(fine.mesh_history)} | {fine.status} | {elapsed:.1f} |")
     return "\n".join(lines)
@@ -198,7 +201,8 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
 
     refine_table = discretisation_study(solutions, nodes, refine, field_radius=field_radius, solver=solver,
                                         solver_options=solver_options) if refine else ""
-    tolerance_table = tolerance_study(solutions, nodes, tolerance, solver=solver, solver_options=solver_options,
+    tolerance_table = tolerance_study(solutions, nodes, tolerance, out, solver=solver,
+                                      solver_options=solver_options,
                                       max_mesh_iterations=max_mesh_iterations) if tolerance else ""
 
     text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, ""]
