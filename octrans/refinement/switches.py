@@ -1,8 +1,8 @@
 """Bang-bang switches of the controls, located from the switching function or the control.
 
 A switch is a run of nodes at one bound of a control followed, after at most
-:data:`MAX_TRANSITION` nodes strictly inside, by a run at the other bound; a longer interior
-run is a singular or smooth arc, never a switch.  Where the Hamiltonian is linear in that
+:data:`MAX_TRANSITION` nodes strictly inside, by a run at the other bound; a longer interior run is a singular or
+smooth arc, never a switch.  Where the Hamiltonian is linear in that
 control its switching function ``sigma = H_u`` (from the costate estimates) changes sign at
 the switch: the switch time is the zero of ``sigma`` interpolated linearly between the nodes
 where it changes sign (Agamawi, Hager & Rao, arXiv:1905.11895, Sec. 3); elsewhere, or when
@@ -22,7 +22,9 @@ from .error import hamiltonian_derivatives
 #: on the double integrator at 57 nodes: u = 0.979 and -0.964 at the nodes beside the switch)
 BOUND_FRACTION = 0.05
 #: at most this many nodes strictly inside the bounds between two bang arcs (a switch smeared
-#: over the mesh); a longer interior run is an arc of its own
+#: over the mesh); a longer interior run is an arc of its own.  (Also accepting transitions as
+#: short as 4 median intervals kept the tether deboost's 65 switches for five meshes instead of
+#: three, but left the double integrator under LGL at 2e-5 after ten meshes: not adopted.)
 MAX_TRANSITION = 3
 #: nodes on each side of a transition through which the switching function is fitted
 FIT_NODES = 2
@@ -118,19 +120,22 @@ def _control_crossing(T, u, j0, j1, middle) -> float:
 
 def switch_errors(switches: list[Switch], placed: np.ndarray, solution, ocp) -> np.ndarray:
     """The state error each switch's misplacement causes: ``|t - t_placed| |f(u_after) -
-    f(u_before)|`` relative to ``1 + max |x|``, with ``t_placed`` the mesh's jump nearest ``t``
-    (no jump: the transition's width, the distance to the nearest node on either side)."""
+    f(u_before)|`` relative to ``1 + max |x|``, with ``|t - t_placed|`` the distance to the mesh's
+    nearest jump, at most the width of the interval holding ``t`` (measured on the rigid tether
+    deboost: a switch found where no jump was placed took the distance to a jump one arc away,
+    and the estimate went from 8e-4 to 0.4)."""
     T = solution.t
     X = np.vstack([solution.states[k] for k in ocp.state_names])
     scale = 1.0 + np.max(np.abs(X), axis=1)
     P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
     out = np.zeros(len(switches))
     for n, s in enumerate(switches):
+        # the switch lies in a mesh interval: misplaced by at most its width, and by no more than
+        # the distance to the nearest jump (a jump elsewhere does not make this one worse)
+        k = int(np.clip(np.searchsorted(T, s.t, side="right") - 1, 0, T.size - 2))
+        dt = float(T[k + 1] - T[k])
         if placed.size:
-            dt = float(np.min(np.abs(placed - s.t)))
-        else:
-            k = int(np.clip(np.searchsorted(T, s.t) - 1, 0, T.size - 2))
-            dt = float(T[k + 1] - T[k])
+            dt = min(dt, float(np.min(np.abs(placed - s.t))))
         vals = solution.interpolate(np.array([s.t]))
         x = np.array([vals[k][0] for k in ocp.state_names])
         u = np.array([vals[k][0] for k in ocp.control_names])
