@@ -123,12 +123,11 @@ def _case(problem: str, row: dict, ref: float) -> Case:
     """A comparison row from a sweep row (a cell that raised has NaN figures)."""
     objective = _number(row, "objective")
     refined = "total_wall_time" in row  # a refinement's work is all its meshes'
-    iterations, wall = (row.get("total_iterations"), row["total_wall_time"]) if refined else \
-        (row.get("iterations"), row.get("wall_time"))
+    iterations, wall = ("total_iterations", "total_wall_time") if refined else ("iterations", "wall_time")
     return Case(problem, row["transcription"], row["solver"], int(row.get("points") or row["nodes"]), objective,
                 abs(objective - ref) / max(abs(ref), np.finfo(float).tiny), _number(row, "propagation_error"),
                 _number(row, "hamiltonian_spread"), int(row.get("variables") or 0), int(row.get("constraints") or 0),
-                int(iterations or 0), _number({"w": wall}, "w"), _number(row, "transcribe_time"),
+                int(row.get(iterations) or 0), _number(row, wall), _number(row, "transcribe_time"),
                 _number(row, "solve_time"), _number(row, "evaluation_time"), row["status"],
                 int(row.get("meshes") or 0), _number(row, "error_estimate"),
                 {k.removeprefix("report."): v for k, v in row.items() if k.startswith("report.")})
