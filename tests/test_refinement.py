@@ -7,7 +7,8 @@ import pytest
 from scipy.optimize import brentq
 
 import octrans as oc
-from octrans.refinement.local import HMesh, graded, place_jumps, refine_h
+from octrans.refinement.local import HMesh, graded, place_jumps, refine_everywhere, refine_h
+from octrans.refinement.loop import STALL_RATIO
 from octrans.refinement.switches import find_switches
 from octrans_textbook import brachistochrone, linear_quadratic, linear_quadratic_solution
 from octrans_textbook.suite import relative_error
@@ -59,13 +60,10 @@ def test_estimate_predicts_the_true_error(scheme, mesh):
 
 
 def _reaching():
-    for name in ("brachistochrone", "double-integrator", "rocket-car", "parameter-fit", "linear-quadratic"):
+    for name in ("brachistochrone", "double-integrator", "rocket-car", "parameter-fit", "linear-quadratic",
+                 "singular-arc"):
         for scheme in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"):
             marks = []
-            if (name, scheme) == ("rocket-car", "trapezoidal"):
-                # its staggered costates place the switch O(h) off on each mesh, so the switch's
-                # estimated misplacement falls only as h: 6e-2, 2e-2, 3.5e-3, 5.8e-4 at 50 ... 10586 nodes
-                marks = [pytest.mark.xfail(reason="trapezoidal switch estimate is first order", strict=True)]
             if (name, scheme) == ("rocket-car", "lg"):
                 # the estimate stalls near 8e-5 over ten meshes (objective error 3e-8): not yet understood
                 marks = [pytest.mark.xfail(reason="LG refinement stalls on the rocket car", strict=True)]
@@ -94,13 +92,14 @@ def test_estimate_sees_the_quadrature_of_a_lagrange_term(scheme):
     assert sol.error_estimate.state_names[-1] == "integral 0"
 
 
-@pytest.mark.parametrize("scheme", ["hermite-simpson", "lgr"])
-def test_hypersensitive_to_1e6(scheme):
-    """T = 10000 (reference from the infinite-horizon HJB equations; measured 5e-8 and 3e-11)."""
+@pytest.mark.parametrize("scheme, most_nodes", [("hermite-simpson", 1000), ("lgr", 1000), ("trapezoidal", 10000)])
+def test_hypersensitive_to_1e6(scheme, most_nodes):
+    """T = 10000 (reference from the infinite-horizon HJB equations; measured 8e-10, 1e-10 and
+    1.8e-7 on 228, 183 and 7104 points)."""
     sol = oc.solve(oc.problem("hypersensitive"), scheme, tolerance=1e-6)
     assert sol.status == oc.Status.OPTIMAL, sol.message
     assert relative_error("hypersensitive", sol.objective) < 1e-6
-    assert sol.t.size < 1000
+    assert sol.t.size < most_nodes
 
 
 def test_switch_of_the_double_integrator_from_the_switching_function():
@@ -160,18 +159,53 @@ def test_repeated_nodes_are_control_jumps():
     assert sol.verify().ok
 
 
+def _grading(tau):
+    h = np.diff(np.unique(tau))
+    return float(np.max(np.maximum(h[1:] / h[:-1], h[:-1] / h[1:])))
+
+
 def test_h_refinement_rules():
     tau = np.linspace(0, 1, 11)
     errors = np.full(10, 1e-12)
     errors[3] = 1e-3
     new = refine_h(HMesh.start(tau), errors, 1e-6, 4, np.array([]))
-    h = np.diff(new.tau)
-    assert np.all(h[1:] <= 2.0 * h[:-1] + 1e-15) and np.all(h[:-1] <= 2.0 * h[1:] + 1e-15)  # graded
-    assert np.count_nonzero((new.tau > 0.3 + 1e-9) & (new.tau < 0.4 - 1e-9)) == 5                     # Betts' at most 5
-    assert 0.9 not in new.tau and 0.1 in new.tau                                          # far below: removed
+    assert _grading(new.tau) <= 2.0 * (1 + 1e-9)                                          # graded
+    inside = np.count_nonzero((new.tau > 0.3 - 0.02) & (new.tau < 0.4 + 0.02))
+    assert 6 <= inside <= 8                                  # Betts' at most 5 added, the ends re-spaced
+    assert np.count_nonzero(new.tau > 0.6) < 4                                  # far below: nodes removed
     assert np.array_equal(graded(tau), tau)
     jumped = place_jumps(tau, np.array([0.52]))
     assert np.count_nonzero(jumped == 0.52) == 2 and 0.5 not in jumped
+
+
+def test_graded_spacing_grows_geometrically():
+    tau = np.concatenate([np.linspace(0, 0.1, 11), np.linspace(0.105, 0.15, 10)])   # 0.01 then 0.005
+    for ratio in (1.2, 2.0):
+        g = graded(tau, ratio)
+        h = np.diff(g)
+        assert _grading(g) <= ratio * 1.01
+        assert h.max() <= 0.01 + 1e-12 and h.min() >= 0.9 * 0.005      # never coarser, barely finer
+    assert graded(tau, 1.2).size > graded(tau, 2.0).size
+
+
+def test_refine_everywhere_keeps_the_grading():
+    tau = np.array([0.0, 0.1, 0.3, 0.7, 1.0])
+    new = refine_everywhere(HMesh.start(tau), np.full(4, 4e-6), 1e-6, 2, np.array([0.5]))
+    # (4e-6 / (0.5e-6))^(1/2) = 2.8: every interval in 3 equal pieces, and the jump twice
+    thirds = np.concatenate([np.linspace(a, b, 4) for a, b in zip(tau[:-1], tau[1:])])
+    assert np.allclose(np.unique(new.tau), np.unique(np.r_[thirds, 0.5]))
+    assert np.count_nonzero(new.tau == 0.5) == 2
+
+
+def test_trapezoidal_refinement_splits_everywhere_when_it_stalls():
+    """The brachistochrone's grading front near t_f: the estimate creeps (8.1e-6 -> 4.6e-6) under
+    local insertion, then one split of every interval reaches 1e-6."""
+    sol = oc.solve(oc.problem("brachistochrone"), "trapezoidal", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    sizes = [h.size for h in sol.mesh_history]
+    errors = [h.max_error for h in sol.mesh_history]
+    stalled = [k for k in range(1, len(errors) - 1) if errors[k] > STALL_RATIO * errors[k - 1]]
+    assert stalled and all(sizes[k + 1] >= 2 * sizes[k] - 1 for k in stalled)
 
 
 def test_refinement_figure_and_cli(tmp_path, capsys):

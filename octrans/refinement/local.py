@@ -21,10 +21,8 @@ MAX_POINTS_ADDED = 5
 SAFETY = 0.5
 #: a node goes when both its intervals would stay this far below the tolerance merged
 REMOVAL_MARGIN = 0.01
-#: neighbouring intervals differ in length by at most this factor.  The trapezoidal rule's
-#: node control is O(h_k - h_{k-1}) off where the spacing changes (its stationarity in u_k
-#: weights the two intervals by length; measured on the linear-quadratic problem: a jump from
-#: h = 0.05 to 0.1 puts a 1.7e-2 control error there), so an abrupt refinement stalls it
+#: neighbouring intervals differ in length by at most this factor (the default of a scheme's
+#: ``mesh_grading``): the spacing grows at most geometrically away from a refined region
 GRADING = 2.0
 
 
@@ -52,19 +50,22 @@ def interval_orders(mesh: HMesh, errors: np.ndarray, order: int) -> np.ndarray:
     return np.clip(q, 1.0, float(order))
 
 
-def refine_uniform(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray) -> HMesh:
-    """The next mesh of a scheme that needs uniform meshes: ``N (eps / (SAFETY tol))^(1/p)``
-    equal intervals (more than ``N``, at most ``1 + MAX_POINTS_ADDED`` times ``N``), plus the jumps."""
-    n = int(np.count_nonzero(np.diff(mesh.tau) > 0))
+def refine_everywhere(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray) -> HMesh:
+    """The next mesh when local refinement has stalled: every interval split into the same number
+    ``m = (eps_max / (SAFETY tol))^(1/p)`` of equal pieces (at least 2, at most
+    ``1 + MAX_POINTS_ADDED``), which keeps the mesh's grading, plus the jumps."""
     worst = float(np.max(errors)) if errors.size else 0.0
     factor = (worst / (SAFETY * tolerance)) ** (1.0 / order) if worst > 0 else 1.0
-    n_new = int(np.clip(np.ceil(n * factor), n + 1, n * (1 + MAX_POINTS_ADDED)))
-    tau_new = place_jumps(np.linspace(mesh.tau[0], mesh.tau[-1], n_new + 1), jumps)
+    pieces = int(np.clip(np.ceil(factor), 2, 1 + MAX_POINTS_ADDED))
+    nodes = np.unique(mesh.tau)
+    fine = (nodes[:-1, None] + np.diff(nodes)[:, None] * np.arange(pieces)[None, :] / pieces).ravel()
+    tau_new = place_jumps(np.append(fine, nodes[-1]), jumps)
     parent, added = _lineage(mesh.tau, errors, tau_new)
     return HMesh(tau_new, parent, added)
 
 
-def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray) -> HMesh:
+def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray,
+             grading: float = GRADING) -> HMesh:
     """The next mesh: points added where ``errors > tolerance``, removed where far below, and a
     repeated node (a control jump) at each of the normalised times ``jumps``."""
     tau = mesh.tau
@@ -73,7 +74,7 @@ def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jump
     for k in np.flatnonzero((errors > tolerance) & (np.diff(tau) > 0)):
         n_add = int(np.clip(np.ceil((errors[k] / (SAFETY * tolerance)) ** (1.0 / q[k])) - 1, 1, MAX_POINTS_ADDED))
         new.append(np.linspace(tau[k], tau[k + 1], n_add + 2)[1:-1])
-    tau_new = place_jumps(graded(np.sort(np.concatenate(new))), jumps)
+    tau_new = place_jumps(graded(np.sort(np.concatenate(new)), grading), jumps)
     parent, added = _lineage(tau, errors, tau_new)
     return HMesh(tau_new, parent, added)
 
@@ -95,20 +96,47 @@ def _kept_nodes(tau: np.ndarray, errors: np.ndarray, q: np.ndarray, tolerance: f
     return keep
 
 
-def graded(tau: np.ndarray) -> np.ndarray:
-    """``tau`` with intervals halved until neighbours differ by at most :data:`GRADING` (zero-length
-    intervals, control jumps, are skipped: the intervals on their two sides are neighbours)."""
-    for _ in range(64):
-        nodes = np.unique(tau)
-        h = np.diff(nodes)
-        big = np.zeros(h.size, dtype=bool)
-        big[:-1] |= h[:-1] > GRADING * h[1:]
-        big[1:] |= h[1:] > GRADING * h[:-1]
-        if not big.any():
-            break
-        extra = 0.5 * (nodes[:-1] + nodes[1:])[big]
-        tau = np.sort(np.concatenate([tau, extra]))
-    return tau
+def graded(tau: np.ndarray, ratio: float = GRADING) -> np.ndarray:
+    """``tau`` re-spaced so that neighbouring intervals differ in length by at most about
+    ``ratio`` (zero-length intervals, control jumps, are skipped: the intervals on their two
+    sides are neighbours, and the caller's :func:`place_jumps` puts the jumps back); a mesh that
+    already satisfies it is returned unchanged.
+
+    The spacing ``s(t)`` is each node's smaller interval, limited to grow at most as
+    ``ln(ratio) |t - t_i|`` away from every node (the Lipschitz envelope, two passes) and linear
+    between nodes; the new nodes equidistribute ``int dt / s(t)`` (Betts Sec. 4.7.4), so the
+    mesh is at least as fine as ``tau`` everywhere, and where ``s`` grows at that slope the
+    intervals grow by ``exp(ln(ratio)) = ratio`` each.  (Re-spacing only the offending runs and
+    keeping the other nodes was tried: rounding each run's count up cascades, 21 -> 101833 nodes
+    at ratio 1.2 on a two-spacing mesh.)
+    """
+    nodes = np.unique(tau)
+    h = np.diff(nodes)
+    if h.size < 2 or np.all(np.maximum(h[1:] / h[:-1], h[:-1] / h[1:]) <= ratio * (1 + 1e-9)):
+        return tau
+    s = _lipschitz_spacing(nodes, h, np.log(ratio))
+    sa, sb = s[:-1], s[1:]
+    ds = sb - sa
+    flat = np.abs(ds) <= 1e-12 * sa
+    safe = np.where(flat, 1.0, ds)
+    density = np.where(flat, h / sa, h * np.log(np.where(flat, 1.0, sb / sa)) / safe)   # int dt / s
+    cumulative = np.concatenate([[0.0], np.cumsum(density)])
+    count = int(np.ceil(cumulative[-1] - 1e-9))
+    targets = np.arange(1, count) * cumulative[-1] / count
+    k = np.clip(np.searchsorted(cumulative, targets, side="right") - 1, 0, h.size - 1)
+    c = targets - cumulative[k]                            # the density still to cover in interval k
+    step = np.where(flat[k], sa[k] * c, sa[k] * np.expm1(c * ds[k] / h[k]) * h[k] / safe[k])
+    return np.concatenate([nodes[:1], nodes[k] + step, nodes[-1:]])
+
+
+def _lipschitz_spacing(nodes: np.ndarray, h: np.ndarray, slope: float) -> np.ndarray:
+    """At each node the smallest ``min(h_adjacent(t_j)) + slope |t_i - t_j|`` over all nodes j."""
+    s = np.minimum(np.concatenate([h[:1], h]), np.concatenate([h, h[-1:]]))
+    for i in range(1, s.size):
+        s[i] = min(s[i], s[i - 1] + slope * h[i - 1])
+    for i in range(s.size - 2, -1, -1):
+        s[i] = min(s[i], s[i + 1] + slope * h[i])
+    return s
 
 
 def place_jumps(tau: np.ndarray, jumps: np.ndarray) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..status import Status
 from .error import ErrorEstimate, estimate_error
-from .local import HMesh, refine_h, refine_uniform
+from .local import HMesh, refine_everywhere, refine_h
 from .pseudospectral import PSMesh, legendre_decay, refine_ph
 from .switches import Switch, find_switches, switch_errors
 
@@ -24,6 +24,10 @@ from .switches import Switch, find_switches, switch_errors
 MAX_MESH_ITERATIONS = 10
 #: the largest mesh (nodes, or pseudospectral points) a refinement may build by default
 MAX_NODES = 20000
+#: local refinement counts as stalled when a mesh's largest estimate is above this fraction of
+#: the previous mesh's (measured: trapezoidal on the brachistochrone creeps 8.1e-6, 4.6e-6,
+#: 4.3e-6, ... at the grading front near t_f, where h refinement alone never ends)
+STALL_RATIO = 0.5
 
 
 @dataclass(frozen=True)
@@ -47,20 +51,40 @@ class MeshRecord:
 
 
 class HStrategy:
-    """h refinement of a local scheme (:mod:`.local`)."""
+    """h refinement of a local scheme (:mod:`.local`): points inserted where the estimate is
+    above the tolerance, the mesh graded to the scheme's ``mesh_grading``."""
 
     def __init__(self, scheme):
         self.cls, self.order = type(scheme), int(scheme.order or 2)
         self.mesh = HMesh.start(scheme.tau)
-        self.rule = refine_uniform if scheme.uniform_refinement else refine_h
+        self.grading = float(scheme.mesh_grading)
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
-        self.mesh = self.rule(self.mesh, estimate.values, tolerance, self.order, jumps)
+        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps, self.grading)
         return self.cls(mesh=self.mesh.tau)
 
     def jumps(self) -> np.ndarray:
         tau = self.mesh.tau
         return tau[:-1][np.diff(tau) == 0]
+
+
+class GradedHStrategy(HStrategy):
+    """h refinement for a scheme whose error is O(h dh) where the spacing changes (the
+    trapezoidal rule): as :class:`HStrategy`, but every interval is split when the largest
+    estimate fell by less than :data:`STALL_RATIO` on the last mesh, since then the error sits
+    at a grading front that local insertion only moves."""
+
+    def __init__(self, scheme):
+        super().__init__(scheme)
+        self.previous_max = np.inf
+
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+        stalled = estimate.max > STALL_RATIO * self.previous_max
+        self.previous_max = estimate.max
+        if not stalled:
+            return super().next(solution, estimate, tolerance, jumps)
+        self.mesh = refine_everywhere(self.mesh, estimate.values, tolerance, self.order, jumps)
+        return self.cls(mesh=self.mesh.tau)
 
 
 class PHStrategy:
@@ -80,7 +104,7 @@ class PHStrategy:
         return self.pinned
 
 
-STRATEGIES = {"h": HStrategy, "ph": PHStrategy}
+STRATEGIES = {"h": HStrategy, "h-graded": GradedHStrategy, "ph": PHStrategy}
 
 
 def assess(solution, ocp, placed: np.ndarray) -> tuple[ErrorEstimate, list[Switch]]:

@@ -88,7 +88,10 @@ class Ipopt(NLPSolver):
             raise
         t_setup = time.perf_counter() - t_build
         t0 = time.perf_counter()
-        out = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg)
+        duals = {}
+        if nlp.lam_g0 is not None and nlp.lam_x0 is not None:
+            duals = {"lam_g0": nlp.lam_g0, "lam_x0": nlp.lam_x0}
+        out = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg, **duals)
         wall = time.perf_counter() - t0
         st = solver.stats()
         native = str(st.get("return_status", "unknown"))

@@ -60,7 +60,8 @@ class Transcription(ABC):
     default_mesh: ClassVar[dict] = {}
     description: ClassVar[str] = ""
     #: how ``oc.solve(..., tolerance=)`` refines this scheme's mesh: "h" (points added and
-    #: removed, :mod:`octrans.refinement.local`) or "ph" (degrees raised, segments split and
+    #: removed, :mod:`octrans.refinement.local`), "h-graded" (the same, the whole mesh split
+    #: when that stalls at a grading front), or "ph" (degrees raised, segments split and
     #: merged, :mod:`octrans.refinement.pseudospectral`); None: no refinement
     refinement: ClassVar[str | None] = None
 

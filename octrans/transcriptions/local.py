@@ -75,8 +75,9 @@ class LocalCollocation(Transcription):
     default_mesh: ClassVar[dict] = {"nodes": 50}
     #: the mesh refinement strategy (:mod:`octrans.refinement`): h refinement
     refinement: ClassVar[str] = "h"
-    #: refine by uniform meshes (a scheme inconsistent where the spacing changes)
-    uniform_refinement: ClassVar[bool] = False
+    #: the largest ratio of neighbouring interval lengths h refinement builds
+    #: (:func:`octrans.refinement.local.graded`)
+    mesh_grading: ClassVar[float] = 2.0
     #: whether interval midpoint states and controls are NLP variables
     midpoint_variables: ClassVar[bool] = False
     #: defect rows per interval, in units of the states: "x" (one block) or "xx" (two blocks)
