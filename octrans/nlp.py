@@ -107,6 +107,9 @@ class NLP:
     #: initial multipliers (scaled NLP), e.g. from a solution on the same mesh; None = zeros
     lam_g0: np.ndarray | None = None
     lam_x0: np.ndarray | None = None
+    #: ``z0`` is a previous solution interpolated onto this NLP (another mesh): a solver may
+    #: estimate multipliers there (:mod:`octrans.solvers.duals`)
+    primal_from_solution: bool = False
     #: optional structure-aware ``triu`` Hessian of the Lagrangian, ``(z, lam_f, lam_g) -> H``
     hess_lag: ca.Function | None = None
 

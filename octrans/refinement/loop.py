@@ -18,7 +18,7 @@ from ..status import Status
 from .error import ErrorEstimate, estimate_error
 from .local import HMesh, refine_everywhere, refine_h
 from .pseudospectral import PSMesh, legendre_decay, refine_ph
-from .switches import Switch, find_switches, switch_errors
+from .switches import SAME_TRANSITION, Switch, find_switches, switch_errors, unused_jumps
 
 #: GPOPS-II's default limit on mesh iterations (``mesh.maxiterations = 10``)
 MAX_MESH_ITERATIONS = 10
@@ -107,8 +107,13 @@ class PHStrategy:
 STRATEGIES = {"h": HStrategy, "h-graded": GradedHStrategy, "ph": PHStrategy}
 
 
-def assess(solution, ocp, placed: np.ndarray) -> tuple[ErrorEstimate, list[Switch]]:
-    """The error estimate with each switch's misplacement error added at its interval."""
+def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[ErrorEstimate, list[Switch]]:
+    """The error estimate with each switch's misplacement error added at its interval, and the
+    switches to place as jumps on the next mesh: all but those within
+    :data:`.switches.SAME_TRANSITION` of the span of a time in ``continuous`` (user time), a
+    transition already given a jump and found continuous.  Those still count in the estimate
+    while they are unresolved (no more than :data:`.switches.MAX_TRANSITION` nodes inside),
+    so h refinement resolves them."""
     est = estimate_error(solution, ocp)
     switches = find_switches(solution, ocp)
     if not switches:
@@ -119,7 +124,8 @@ def assess(solution, ocp, placed: np.ndarray) -> tuple[ErrorEstimate, list[Switc
     for s, e in zip(switches, errs):
         k = int(np.clip(np.searchsorted(est.edges, s.t, side="right") - 1, 0, values.size - 1))
         values[k] = max(values[k], e)
-    return ErrorEstimate(est.edges, values, est.per_state, est.state_names), switches
+    jumps = [s for s in switches if not continuous.size or np.min(np.abs(continuous - s.t)) > SAME_TRANSITION * span]
+    return ErrorEstimate(est.edges, values, est.per_state, est.state_names), jumps
 
 
 def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
@@ -133,11 +139,14 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
     sol, last_good, reason = solve_on(scheme, guess), None, ""
+    continuous = np.zeros(0)           # transitions once given a jump and found continuous
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
             break
-        est, switches = assess(sol, ocp, strategy.jumps())
+        placed = sol.t0 + (sol.tf - sol.t0) * strategy.jumps()
+        continuous = np.concatenate([continuous, unused_jumps(sol, ocp, placed)])
+        est, switches = assess(sol, ocp, strategy.jumps(), continuous)
         sol._error_estimate = est
         last_good = sol
         history.append(_record(scheme, sol, est, strategy.jumps().size))

@@ -30,6 +30,15 @@ MAX_TRANSITION = 3
 FIT_NODES = 2
 #: a control is bang-bang only where ``|H_uu|`` is below this fraction of ``|H_u|``'s range
 LINEARITY = 1e-8
+#: a jump placed on the mesh is unused when every bounded control changes across it by less
+#: than this fraction of its range (the NLP, free to jump there, stayed continuous)
+UNUSED_JUMP = 0.5
+#: a switch found within this fraction of the time span of a once unused jump is the same steep
+#: continuous transition, not a switch (the rigid tether boost: its current passes through the
+#: interior over 0.005 to 0.01 of 100 time units; such transitions counted as switches on coarse
+#: meshes and not on fine ones, 62, 3, 30, 21, 10 on successive meshes, and their estimated
+#: misplacement held the estimate near 1e-4)
+SAME_TRANSITION = 1e-3
 
 
 @dataclass(frozen=True)
@@ -89,6 +98,22 @@ def find_switches(solution, ocp) -> list[Switch]:
                 t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
             out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi))
     return out
+
+
+def unused_jumps(solution, ocp, placed: np.ndarray) -> np.ndarray:
+    """The placed jump times (user time) across which no control bounded on both sides changes
+    by :data:`UNUSED_JUMP` of its range: a steep continuous transition, not a switch.  Only
+    jumps that are a repeated mesh time (local schemes) are judged."""
+    T = solution.t
+    bounded = [(solution.controls[n], float(ocp.u_bounds[1][i] - ocp.u_bounds[0][i]))
+               for i, n in enumerate(ocp.control_names)
+               if np.isfinite(ocp.u_bounds[0][i]) and np.isfinite(ocp.u_bounds[1][i])]
+    out = []
+    for t in np.asarray(placed, dtype=float):
+        j = np.flatnonzero((T[:-1] == T[1:]) & np.isclose(T[:-1], t, rtol=0, atol=1e-12 * max(1.0, abs(t))))
+        if bounded and j.size and all(abs(u[j[0] + 1] - u[j[0]]) < UNUSED_JUMP * width for u, width in bounded):
+            out.append(float(t))
+    return np.array(out)
 
 
 def _sigma_zero(T, sigma, j0, j1) -> float | None:

@@ -11,6 +11,7 @@ from ..errors import UnknownNameError
 from ..nlp import NLP
 from ..status import ADVICE, Status
 from .base import NLPResult, NLPSolver
+from .duals import least_squares_duals
 
 STATUS_MAP = {
     "Solve_Succeeded": Status.OPTIMAL,
@@ -35,6 +36,18 @@ STATUS_MAP = {
     "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
 }
 
+#: IPOPT options for a start from a previous solution's primal and dual point (when the NLP
+#: carries multipliers and the user set none of these): the point kept within 1e-9 of its
+#: bounds and the barrier started small.  Measured on the rigid tether boost at 400 nodes,
+#: warm from 4.0 A: 44 -> 14 iterations at 3.9 A and 49 -> 17 at 4.1 A (mu_init 1e-4, 1e-6
+#: and 1e-9 within 2 iterations of each other); without the multipliers mu_init = 1e-4 does
+#: not help (47 and 39).
+WARM_START_OPTIONS = {
+    "warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6,
+}
+
 _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
 
@@ -43,7 +56,11 @@ class Ipopt(NLPSolver):
 
     Options: ``verbose`` (print IPOPT's line per iteration), ``tol``, ``max_iter``, any other
     IPOPT option by its IPOPT name (checked by IPOPT: an unknown one is an error), and
-    ``casadi`` (a dict passed to ``nlpsol`` itself).
+    ``casadi`` (a dict passed to ``nlpsol`` itself).  An NLP that carries multipliers (a warm
+    start on the same mesh) is solved from them with :data:`WARM_START_OPTIONS` unless any of
+    those is given; one whose guess is a solution on another mesh is solved from the
+    least-squares multipliers there (:mod:`.duals`).  ``warm_start_init_point="no"`` starts
+    from the primal point alone.
     """
 
     name = "ipopt"
@@ -65,9 +82,26 @@ class Ipopt(NLPSolver):
         ipopt.setdefault("sb", "yes")
         return {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra}
 
+    @staticmethod
+    def _warm_duals(solver, nlp: NLP) -> dict:
+        """The NLP's multipliers, or on a new mesh their least-squares estimate at ``z0``."""
+        if nlp.lam_g0 is not None and nlp.lam_x0 is not None:
+            return {"lam_g0": nlp.lam_g0, "lam_x0": nlp.lam_x0}
+        g, J = solver.get_function("nlp_jac_g")(nlp.z0, [])
+        _, grad = solver.get_function("nlp_grad_f")(nlp.z0, [])
+        lam_g, lam_x = least_squares_duals(np.asarray(grad).ravel(), J.sparse(), np.asarray(g).ravel(), nlp.z0,
+                                           nlp.lbz, nlp.ubz, nlp.lbg, nlp.ubg)
+        return {"lam_g0": lam_g, "lam_x0": lam_x}
+
     def solve(self, nlp: NLP) -> NLPResult:
         t_build = time.perf_counter()
         opts = self._nlpsol_options()
+        if set(WARM_START_OPTIONS) & set(opts["ipopt"]):       # the user's own warm start
+            warm = nlp.lam_g0 is not None
+        else:
+            warm = nlp.lam_g0 is not None or nlp.primal_from_solution
+            if warm:
+                opts["ipopt"].update(WARM_START_OPTIONS)
         if nlp.hess_lag is not None and "hess_lag" not in opts and not opts.get("expand"):
             # the transcription's structure-aware Hessian instead of differentiating the whole graph
             x, p = ca.MX.sym("x", nlp.n), ca.MX.sym("p", 0)
@@ -88,9 +122,7 @@ class Ipopt(NLPSolver):
             raise
         t_setup = time.perf_counter() - t_build
         t0 = time.perf_counter()
-        duals = {}
-        if nlp.lam_g0 is not None and nlp.lam_x0 is not None:
-            duals = {"lam_g0": nlp.lam_g0, "lam_x0": nlp.lam_x0}
+        duals = self._warm_duals(solver, nlp) if warm else {}
         out = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg, **duals)
         wall = time.perf_counter() - t0
         st = solver.stats()

@@ -189,7 +189,8 @@ def event_multipliers(C: Layout, lam_g) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- warm starts
 def transfer_multipliers(nlp: NLP, guess) -> None:
-    """Start from a previous solution's multipliers when it was solved on the same NLP layout.
+    """Start from a previous solution's multipliers when it was solved on the same NLP layout;
+    on another layout, mark the NLP's guess as a solution's (``primal_from_solution``).
 
     Scaled multipliers are rescaled to the new scaling (``lam_user = lam_scaled / scale``), so a
     re-solve after a small change of a parameter starts from the old dual point too.
@@ -201,6 +202,7 @@ def transfer_multipliers(nlp: NLP, guess) -> None:
     same = (old.n == nlp.n and old.m == nlp.m and old.info.get("transcription") == nlp.info.get("transcription")
             and np.array_equal(old.info.get("tau"), nlp.info.get("tau")))
     if not same:
+        nlp.primal_from_solution = True
         return
     nlp.lam_g0 = np.asarray(res.lam_g) * nlp.constraints.scale_vector() / old.constraints.scale_vector()
     nlp.lam_x0 = np.asarray(res.lam_x) * nlp.variables.scale_vector() / old.variables.scale_vector()

@@ -1,0 +1,50 @@
+"""A first multiplier estimate at a primal guess: least squares on the KKT stationarity.
+
+At a point ``z`` taken from a previous solution (on another mesh), the multipliers of the
+constraints active there solve ``min |grad f + J_A' lam_A + E_B' lam_B|`` (the least-squares
+multiplier estimate, Nocedal & Wright, *Numerical Optimization*, 2nd ed., Eq. (18.21), with the
+active bounds ``B`` as rows of the identity).  Rows and bounds inactive at ``z`` get zero, and
+an inequality multiplier of the wrong sign is dropped to zero.  Conventions are CasADi's:
+``L = f + lam_g' g + lam_x' z``, so an active upper bound has a multiplier >= 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+#: a row or variable within this (relative) distance of a bound counts as active there
+ACTIVE = 1e-7
+#: Tikhonov term on the normal equations (dependent active rows, e.g. a bound and an equal
+#: end condition on one variable, keep them nonsingular)
+REGULARISATION = 1e-10
+
+
+def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, np.ndarray]:
+    """``(lam_g, lam_x)`` at ``z`` from ``grad f``, the constraint Jacobian ``J`` (sparse, m x n)
+    and ``g(z)`` (see the module docstring); zeros where the system cannot be solved."""
+    n, m = z.size, g.size
+    row_lo, row_hi = _active(g, lbg, ubg)
+    var_lo, var_hi = _active(z, lbz, ubz)
+    rows, cols = np.flatnonzero(row_lo | row_hi), np.flatnonzero(var_lo | var_hi)
+    M = sp.vstack([sp.csr_matrix(J)[rows], sp.identity(n, format="csr")[cols]]).tocsc()
+    K = (M @ M.T + REGULARISATION * sp.identity(M.shape[0])).tocsc()
+    lam_g, lam_x = np.zeros(m), np.zeros(n)
+    if M.shape[0] == 0:
+        return lam_g, lam_x
+    try:
+        y = splu(K).solve(-(M @ grad))
+    except RuntimeError:
+        return lam_g, lam_x
+    if not np.all(np.isfinite(y)):
+        return lam_g, lam_x
+    lam_g[rows], lam_x[cols] = y[:rows.size], y[rows.size:]
+    for lam, lo, hi, fixed in ((lam_g, row_lo, row_hi, lbg == ubg), (lam_x, var_lo, var_hi, lbz == ubz)):
+        lam[~fixed & lo & (lam > 0)] = 0.0
+        lam[~fixed & hi & (lam < 0)] = 0.0
+    return lam_g, lam_x
+
+
+def _active(v, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    with np.errstate(invalid="ignore"):
+        return (v <= lo + ACTIVE * (1 + np.abs(lo))), (v >= hi - ACTIVE * (1 + np.abs(hi)))
