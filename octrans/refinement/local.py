@@ -65,12 +65,16 @@ def refine_everywhere(mesh: HMesh, errors: np.ndarray, tolerance: float, order: 
 
 
 def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray,
-             grading: float = GRADING) -> HMesh:
-    """The next mesh: points added where ``errors > tolerance``, removed where far below, and a
-    repeated node (a control jump) at each of the normalised times ``jumps``."""
+             grading: float = GRADING, protected: np.ndarray | None = None) -> HMesh:
+    """The next mesh: points added where ``errors > tolerance``, removed where far below (never a
+    node marked in ``protected``), and a repeated node (a control jump) at each of the
+    normalised times ``jumps``."""
     tau = mesh.tau
     q = interval_orders(mesh, errors, order)
-    new = [tau[_kept_nodes(tau, errors, q, tolerance)]]
+    keep = _kept_nodes(tau, errors, q, tolerance)
+    if protected is not None:
+        keep |= protected
+    new = [tau[keep]]
     for k in np.flatnonzero((errors > tolerance) & (np.diff(tau) > 0)):
         n_add = int(np.clip(np.ceil((errors[k] / (SAFETY * tolerance)) ** (1.0 / q[k])) - 1, 1, MAX_POINTS_ADDED))
         new.append(np.linspace(tau[k], tau[k + 1], n_add + 2)[1:-1])

@@ -18,7 +18,7 @@ from ..status import Status
 from .error import ErrorEstimate, estimate_error
 from .local import HMesh, refine_everywhere, refine_h
 from .pseudospectral import PSMesh, legendre_decay, refine_ph
-from .switches import SAME_TRANSITION, Switch, find_switches, switch_errors, unused_jumps
+from .switches import SAME_TRANSITION, Switch, find_switches, steep_nodes, switch_errors, unused_jumps
 
 #: GPOPS-II's default limit on mesh iterations (``mesh.maxiterations = 10``)
 MAX_MESH_ITERATIONS = 10
@@ -60,7 +60,10 @@ class HStrategy:
         self.grading = float(scheme.mesh_grading)
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
-        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps, self.grading)
+        protected = steep_nodes(solution, solution._ocp)
+        if protected.size != self.mesh.tau.size:
+            protected = None
+        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps, self.grading, protected)
         return self.cls(mesh=self.mesh.tau)
 
     def jumps(self) -> np.ndarray:

@@ -39,6 +39,11 @@ UNUSED_JUMP = 0.5
 #: meshes and not on fine ones, 62, 3, 30, 21, 10 on successive meshes, and their estimated
 #: misplacement held the estimate near 1e-4)
 SAME_TRANSITION = 1e-3
+#: a node whose control differs from a neighbour's by more than this fraction of its range is
+#: in a transition (measured on the rigid tether boost: removing the nodes of resolved
+#: transitions, whose error is far below the tolerance, unresolved them on the next mesh, and
+#: the estimate cycled between 4e-5 and 2e-4 on meshes of 1340 to 1700 nodes)
+STEEP = 0.1
 
 
 @dataclass(frozen=True)
@@ -114,6 +119,21 @@ def unused_jumps(solution, ocp, placed: np.ndarray) -> np.ndarray:
         if bounded and j.size and all(abs(u[j[0] + 1] - u[j[0]]) < UNUSED_JUMP * width for u, width in bounded):
             out.append(float(t))
     return np.array(out)
+
+
+def steep_nodes(solution, ocp) -> np.ndarray:
+    """Nodes where a control bounded on both sides differs from a neighbour by more than
+    :data:`STEEP` of its range: a resolved transition, whose small error says nothing about
+    the mesh it would have with fewer nodes (so h refinement removes none of them)."""
+    steep = np.zeros(solution.t.size, dtype=bool)
+    for i, name in enumerate(ocp.control_names):
+        width = float(ocp.u_bounds[1][i] - ocp.u_bounds[0][i])
+        if not np.isfinite(width):
+            continue
+        du = np.abs(np.diff(solution.controls[name])) > STEEP * width
+        steep[:-1] |= du
+        steep[1:] |= du
+    return steep
 
 
 def _sigma_zero(T, sigma, j0, j1) -> float | None:
