@@ -45,6 +45,8 @@ from __future__ import annotations
 import numbers
 from collections.abc import Callable
 
+import functools
+
 import numpy as np
 import numpy.typing as npt
 from scipy.special import roots_jacobi
@@ -212,6 +214,14 @@ def legendre_gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     True
     """
     n = _check_n(n, 1, "Legendre-Gauss")
+    x, w = _legendre_gauss_rule(n)
+    return x.copy(), w.copy()
+
+
+@functools.lru_cache(maxsize=256)
+def _legendre_gauss_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rule of :func:`legendre_gauss`, computed once per ``n`` (the error estimate and the
+    integral-form dense output ask for the same few rules thousands of times per mesh)."""
     if n == 1:
         return np.zeros(1), np.full(1, 2.0)
 
@@ -518,7 +528,13 @@ def interpolation_matrix(
     """
     x = _check_points(x, "x", distinct=True)
     y = _check_points(y, "y", distinct=False)
-    bw = _check_bw(bw, x)
+    return barycentric_matrix(x, y, _check_bw(bw, x))
+
+
+def barycentric_matrix(x: np.ndarray, y: np.ndarray, bw: np.ndarray) -> np.ndarray:
+    """:func:`interpolation_matrix` without its argument checks, for the hot paths (dense output
+    and error estimates call it per segment, thousands of times a mesh): ``x``, ``y`` and ``bw``
+    must already be valid 1-D float arrays."""
     diff = y[:, None] - x[None, :]
     hit = diff == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -668,9 +684,14 @@ def integration_matrix(x: npt.ArrayLike, y: npt.ArrayLike, bw: npt.ArrayLike | N
     """
     x = _check_points(x, "x", distinct=True)
     y = _check_points(y, "y", distinct=False)
-    bw = _check_bw(bw, x)
-    g, w = legendre_gauss(max(x.size, 1))
+    return barycentric_integration_matrix(x, y, _check_bw(bw, x))
+
+
+def barycentric_integration_matrix(x: np.ndarray, y: np.ndarray, bw: np.ndarray) -> np.ndarray:
+    """:func:`integration_matrix` without its argument checks, for the hot paths (the integral
+    forms' dense output): ``x``, ``y`` and ``bw`` must already be valid 1-D float arrays."""
+    g, w = _legendre_gauss_rule(max(x.size, 1))
     half = 0.5 * (y - x[0])                                  # (m,)
     pts = x[0] + half[:, None] * (g[None, :] + 1.0)          # (m, n_gauss)
-    basis = interpolation_matrix(x, pts.ravel(), bw).reshape(y.size, g.size, x.size)
+    basis = barycentric_matrix(x, pts.ravel(), bw).reshape(y.size, g.size, x.size)
     return half[:, None] * np.einsum("g,mgj->mj", w, basis)

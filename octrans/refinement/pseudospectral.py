@@ -41,26 +41,38 @@ class PSMesh:
 
 def legendre_decay(solution, edges: np.ndarray, degrees: np.ndarray) -> np.ndarray:
     """The decay rate ``sigma`` of the Legendre coefficients of the states on each segment (the
-    slowest state; ``inf`` where the coefficients vanish)."""
+    slowest state; ``inf`` where the coefficients vanish).  The coefficients are the Gauss
+    projections ``a_m = (2m + 1)/2 sum_j w_j x(g_j) P_m(g_j)`` on ``degree + 2`` points, all
+    segments' points taken by one dense-output call."""
     scheme = solution._scheme()
-    out = np.full(edges.size - 1, np.inf)
-    for k in range(edges.size - 1):
-        n = int(degrees[k]) + 1
-        g, w = legendre_gauss(n + 1)
-        t = edges[k] + 0.5 * (edges[k + 1] - edges[k]) * (g + 1.0)
-        X, _ = scheme.dense_output(solution.dense, t)
-        V = np.polynomial.legendre.legvander(g, n)                       # (n+1, n+1)
-        a = (X * w) @ V * (2 * np.arange(n + 1) + 1) / 2.0              # (nx, n+1)
-        big = np.max(np.abs(a), axis=1, keepdims=True)
-        rel = np.abs(a[:, 1:]) / np.maximum(big, 1e-300)
-        for row in rel:
-            keep = row > 1e-14
-            if np.count_nonzero(keep) < 2:
-                continue
-            m = np.arange(1, n + 1)[keep]
-            slope = np.polyfit(m, np.log(row[keep]), 1)[0]
-            out[k] = min(out[k], -slope)
+    K = edges.size - 1
+    n = np.asarray(degrees, dtype=int)[:K] + 1
+    rules = {m: legendre_gauss(m + 1) for m in np.unique(n)}
+    t = np.concatenate([edges[k] + 0.5 * (edges[k + 1] - edges[k]) * (rules[n[k]][0] + 1.0) for k in range(K)])
+    X, _ = scheme.dense_output(solution.dense, t)
+    start = np.concatenate([[0], np.cumsum(n + 1)])
+    out = np.full(K, np.inf)
+    for k in range(K):
+        g, w = rules[n[k]]
+        V = np.polynomial.legendre.legvander(g, n[k])                       # (n+1, n+1)
+        a = (X[:, start[k]:start[k + 1]] * w) @ V * (2 * np.arange(n[k] + 1) + 1) / 2.0
+        out[k] = _slowest_decay(a)
     return out
+
+
+def _slowest_decay(a: np.ndarray) -> float:
+    """The smallest decay rate over the rows of Legendre coefficients ``a`` (nx, n+1): minus the
+    slope of a line through ``log |a_m| / max |a|``, m >= 1, over the coefficients above 1e-14."""
+    big = np.max(np.abs(a), axis=1, keepdims=True)
+    rel = np.abs(a[:, 1:]) / np.maximum(big, 1e-300)
+    rate = np.inf
+    for row in rel:
+        keep = row > 1e-14
+        if np.count_nonzero(keep) < 2:
+            continue
+        m = np.arange(1, row.size + 1)[keep]
+        rate = min(rate, -np.polyfit(m, np.log(row[keep]), 1)[0])
+    return rate
 
 
 def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: float,

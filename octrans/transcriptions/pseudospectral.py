@@ -90,6 +90,8 @@ import numpy as np
 from ..errors import DefinitionError, DefinitionTypeError
 from ..nlp import NLP, Layout
 from ..nodes import (
+    barycentric_integration_matrix,
+    barycentric_matrix,
     barycentric_weights,
     differentiation_matrix_rect,
     integration_matrix,
@@ -623,7 +625,7 @@ class LegendrePseudospectral(Transcription):
             s = np.clip(2.0 * (t[idx] - breaks[k]) / (breaks[k + 1] - breaks[k]) - 1.0, -1.0, 1.0)
             ss, cs = M.support_start[k], M.colloc_start[k]
             X[:, idx] = cls._segment_states(data, r, ss, s, 0.5 * (breaks[k + 1] - breaks[k]))
-            U[:, idx] = Ud[:, cs:cs + r.n_colloc] @ interpolation_matrix(r.colloc, s, r.bw_colloc).T
+            U[:, idx] = Ud[:, cs:cs + r.n_colloc] @ barycentric_matrix(r.colloc, s, r.bw_colloc).T
         if "u_lower" in data and U.shape[0]:
             U = np.clip(U, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
         return X, U
@@ -637,7 +639,7 @@ class LegendrePseudospectral(Transcription):
     def _segment_states(data, r: SegmentRule, ss: int, s: np.ndarray, half: float) -> np.ndarray:
         """The state polynomial of one segment at reference points ``s`` (differential form:
         the interpolant through the support points)."""
-        return np.asarray(data["x"])[:, ss:ss + r.n_support] @ interpolation_matrix(r.support, s, r.bw_support).T
+        return np.asarray(data["x"])[:, ss:ss + r.n_support] @ barycentric_matrix(r.support, s, r.bw_support).T
 
 
 class LGR(LegendrePseudospectral):
@@ -709,4 +711,4 @@ class LGL(LegendrePseudospectral):
         """``x(s) = X_0 + (h/2) sum_j (int_{-1}^s l_j) f_j``: the collocation polynomial."""
         x0 = np.asarray(data["x"])[:, ss]
         F = np.asarray(data["xdot"])[:, ss:ss + r.n_support]
-        return x0[:, None] + half * F @ integration_matrix(r.support, s, r.bw_support).T
+        return x0[:, None] + half * F @ barycentric_integration_matrix(r.support, s, r.bw_support).T
