@@ -62,7 +62,7 @@ def test_bad_tether_arguments():
 
 def test_reproduce_end_to_end(tmp_path):
     r = subprocess.run([sys.executable, "-m", "octrans", "reproduce", "--nodes", "40", "--out", str(tmp_path),
-                        "--quiet", "--tolerance", "1e-3", "--max-mesh-iterations", "2"],
+                        "--quiet", "--refine", "60", "--tolerance", "1e-3", "--max-mesh-iterations", "2"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     for name in ("fig1-boost.png", "fig2-deboost.png", "table.md", "table.csv",
@@ -72,6 +72,7 @@ def test_reproduce_end_to_end(tmp_path):
     # the refinement from 40 nodes (two meshes, far from 1e-3) is reported as such, not as converged
     assert "Mesh refinement to tolerance=0.001" in (tmp_path / "table.md").read_text()
     assert r.stdout.count("| 2 | optimal_inaccurate |") == 4
+    assert r.stdout.count("from 60 nodes") == 4 and r.stdout.count("| 60: ") == 4   # the chain's finest start
     refined = oc.load(tmp_path / "tether-boost-rigid-refined.npz")
     assert len(refined.mesh_history) == 2
     sol = oc.load(tmp_path / "tether-boost-librating.npz")

@@ -188,7 +188,8 @@ def _costates_at(T, lam, slopes, edges, t) -> np.ndarray:
     out = hermite_cubic({"t": T, "x": lam, "xdot": slopes}, t)
     k_of = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, edges.size - 2)
     for k in np.unique(k_of):
-        nodes = np.flatnonzero((T >= edges[k]) & (T <= edges[k + 1]))
+        inside = np.flatnonzero((T >= edges[k]) & (T <= edges[k + 1]))
+        nodes = inside[np.unique(T[inside], return_index=True)[1]]    # a repeated time (a jump) once
         if nodes.size < POLY_NODES:
             continue
         idx = np.flatnonzero(k_of == k)

@@ -128,10 +128,12 @@ def plot_cases(solutions: dict, maneuver: str, path: Path, n0: float) -> None:
     plt.close(fig)
 
 
-def discretisation_study(solutions: dict, nodes: int, refine: list[int], **solve) -> str:
-    """Each case on the finer uniform meshes ``refine``, each warm-started from the last: a table."""
+def discretisation_study(solutions: dict, nodes: int, refine: list[int], **solve) -> tuple[str, dict]:
+    """Each case on the finer uniform meshes ``refine``, each warm-started from the last: a table,
+    and each case's solution on the last of them (as ``(problem, solution, nodes)``)."""
     lines = ["| case | " + " | ".join(f"Δa at {n} nodes [km]" for n in [nodes, *refine]) + " |",
              "|---|" + "---|" * (len(refine) + 1)]
+    finest = {}
     for maneuver, librations in CASES:
         problem, sol = solutions[(maneuver, librations)]
         values = [problem.report(sol)["delta_a_km"]]
@@ -141,21 +143,25 @@ def discretisation_study(solutions: dict, nodes: int, refine: list[int], **solve
             _, fine = solve_case(maneuver, librations, n, guess=guess, verbose=False, **solve)
             values.append(problem.report(fine)["delta_a_km"])
             guess = fine
+        finest[(maneuver, librations)] = (problem, guess, refine[-1])
         lines.append(f"| {case_label(maneuver, librations)} | " + " | ".join(f"{v:+.2f}" for v in values) + " |")
-    return "\n".join(lines)
+    return "\n".join(lines), finest
 
 
-def tolerance_study(solutions: dict, nodes: int, tolerance: float, out: Path, *, solver: str = "ipopt",
+def tolerance_study(starts: dict, tolerance: float, out: Path, *, solver: str = "ipopt",
                     solver_options: dict | None = None, max_mesh_iterations: int = 10) -> str:
-    """Each case refined by ``oc.solve(..., tolerance=)`` from its ``nodes``-node solution: a table
-    of Δa beside the paper's and the uniform mesh's, with what the refinement reached; the refined
-    solutions (with their mesh history) are saved to ``out`` as ``tether-...-refined.npz``."""
-    lines = [f"| case | Δa, {nodes} nodes [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
+    """Each case refined by ``oc.solve(..., tolerance=)`` from its start ``(problem, solution,
+    nodes)``: a table of Δa beside the paper's and the start's, with what the refinement
+    reached; the refined solutions (with their mesh history) are saved to ``out`` as
+    ``tether-...-refined.npz``.  Starting from a uniform chain's finest mesh rather than 400
+    nodes matters for the librating boost: from 400 nodes its first refined mesh falls into
+    the basin of a cold fine-mesh solve (+233.2 km against the chain's +239.4 km at 3200)."""
+    lines = ["| case | start: nodes, Δa [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
              "time [s] |", "|---|" + "---|" * 8]
     for maneuver, librations in CASES:
-        problem, sol = solutions[(maneuver, librations)]
+        problem, sol, nodes = starts[(maneuver, librations)]
         label = case_label(maneuver, librations)
-        print(f"refining {label} to tolerance {tolerance:g} ...", flush=True)
+        print(f"refining {label} to tolerance {tolerance:g} from {nodes} nodes ...", flush=True)
         t0 = time.perf_counter()
         fine = oc.solve(problem, "hermite-simpson", nodes=nodes, guess=sol, tolerance=tolerance, solver=solver,
                         solver_options=solver_options, max_mesh_iterations=max_mesh_iterations)
@@ -163,7 +169,7 @@ def tolerance_study(solutions: dict, nodes: int, tolerance: float, out: Path, *,
         print(f"  {fine.status}: {fine.message}", flush=True)
         fine.save(out / f"{case_slug(maneuver, librations)}-refined.npz")
         coarse_da, fine_da = problem.report(sol)["delta_a_km"], problem.report(fine)["delta_a_km"]
-        lines.append(f"| {label} | {coarse_da:+.2f} | {fine_da:+.2f} | "
+        lines.append(f"| {label} | {nodes}: {coarse_da:+.2f} | {fine_da:+.2f} | "
                      f"{PAPER[(maneuver, librations)]['delta_a_km']:+.1f} | {fine.error_estimate.max:.1e} | "
                      f"{fine.t.size} | {len(fine.mesh_history)} | {fine.status} | {elapsed:.1f} |")
     return "\n".join(lines)
@@ -199,10 +205,11 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
         for label, r in rows:
             w.writerow([label, *r.values()])
 
-    refine_table = discretisation_study(solutions, nodes, refine, field_radius=field_radius, solver=solver,
-                                        solver_options=solver_options) if refine else ""
-    tolerance_table = tolerance_study(solutions, nodes, tolerance, out, solver=solver,
-                                      solver_options=solver_options,
+    refine_table, starts = "", {key: (problem, sol, nodes) for key, (problem, sol) in solutions.items()}
+    if refine:
+        refine_table, starts = discretisation_study(solutions, nodes, refine, field_radius=field_radius,
+                                                    solver=solver, solver_options=solver_options)
+    tolerance_table = tolerance_study(starts, tolerance, out, solver=solver, solver_options=solver_options,
                                       max_mesh_iterations=max_mesh_iterations) if tolerance else ""
 
     text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, ""]
@@ -236,8 +243,9 @@ def _add_arguments(p) -> None:
     p.add_argument("--solver", default="ipopt")
     p.add_argument("--option", "-O", type=_param, action="append", help="solver option NAME=VALUE")
     p.add_argument("--tolerance", type=float, default=None,
-                   help="also refine each case from its --nodes solution until the error estimate is below this "
-                        "(e.g. 1e-5) and print the refined Δa beside the paper's and the uniform mesh's")
+                   help="also refine each case until the error estimate is below this (e.g. 1e-5), from its "
+                        "--nodes solution or, with --refine, from the finest uniform one, and print the refined "
+                        "Δa beside the paper's and the start's")
     p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes each --tolerance refinement may solve")
 
 
