@@ -149,8 +149,12 @@ def solve(
     if tolerance is None:
         sol = _solve_mesh(ocp, scheme, nlp_solver, guess)
     else:
+        def tighten(factor):
+            tight = nlp_solver.tightened(factor)
+            return None if tight is None else (lambda sch, g: _solve_mesh(ocp, sch, tight, g))
+
         sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g), scheme, ocp, tolerance=float(tolerance),
-                     guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes)
+                     guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes, tighten=tighten)
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
     return sol

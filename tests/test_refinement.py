@@ -274,3 +274,31 @@ def test_a_jump_the_solution_does_not_use_is_no_switch():
         sol = oc.solve(problem, "hermite-simpson", mesh=tau)
         t = sol.t0 + 0.5 * (sol.tf - sol.t0)
         assert unused_jumps(sol, problem.compile(), np.array([t])).size == unused, name
+
+
+def test_complementarity_gap_predicts_the_barrier_loss():
+    """Double integrator, HS with the jump on the mesh, every control at a bound: at IPOPT tol 1e-6
+    the objective is above the tight (tol 1e-13) one by the barrier's gap (measured 9.4e-6
+    against a gap of 9.5e-6)."""
+    from octrans.solvers.duals import complementarity_gap
+
+    p = oc.problem("double-integrator")
+    mesh = np.r_[np.linspace(0, 0.5, 51), np.linspace(0.5, 1, 51)]
+    loose = oc.solve(p, "hermite-simpson", mesh=mesh, solver_options={"tol": 1e-6})
+    tight = oc.solve(p, "hermite-simpson", mesh=mesh, solver_options={"tol": 1e-13, "acceptable_tol": 1e-13})
+    excess = loose.objective - tight.objective
+    gap = complementarity_gap(loose.nlp_result, loose._nlp)
+    assert excess > 0 and 0.5 < gap / excess < 2.0
+
+
+def test_refinement_tightens_the_solver_when_its_gap_is_large():
+    """Shared capacity, HS to 1e-6: the mesh that meets the estimate had a solver gap of 2.9e-7,
+    above a tenth of the tolerance, so it is solved again with a tighter IPOPT (measured: 2
+    iterations, gap 4.8e-8)."""
+    from octrans.refinement.loop import GAP_SHARE
+
+    sol = oc.solve(oc.problem("shared-capacity"), "hermite-simpson", tolerance=1e-6)
+    *_, before, last = sol.mesh_history
+    assert sol.status == oc.Status.OPTIMAL
+    assert last.tightened and not before.tightened and last.size == before.size
+    assert before.solver_gap > GAP_SHARE * 1e-6 >= last.solver_gap

@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..solvers.duals import complementarity_gap
 from ..status import Status
 from .error import ErrorEstimate, estimate_error
 from .local import HMesh, refine_everywhere, refine_h
@@ -28,6 +29,12 @@ MAX_NODES = 20000
 #: the previous mesh's (measured: trapezoidal on the brachistochrone creeps 8.1e-6, 4.6e-6,
 #: 4.3e-6, ... at the grading front near t_f, where h refinement alone never ends)
 STALL_RATIO = 0.5
+#: the share of the tolerance the solver's own complementarity gap may take; above it the final
+#: mesh is re-solved with a tighter solver tolerance.  Measured on the rigid tether boost
+#: (HS, refined to 1e-6, IPOPT tol 1e-8): the barrier's gap on its thousands of active current
+#: bounds grows with the mesh, so Δa went 227.968, 227.927, 227.884 km on 1748, 3495 and
+#: 6989 nodes, and 227.978, 227.977, 227.976 km with tol 1e-12
+GAP_SHARE = 0.1
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,10 @@ class MeshRecord:
     #: the interval boundaries (user time) and the error estimate on each, for figures
     edges: tuple = ()
     errors: tuple = ()
+    #: the solver's complementarity gap relative to ``max(1, |f|)`` (:func:`solver_gap`)
+    solver_gap: float = 0.0
+    #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`_polish`)
+    tightened: bool = False
 
 
 class HStrategy:
@@ -131,18 +142,29 @@ def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[E
     return ErrorEstimate(est.edges, values, est.per_state, est.state_names), jumps
 
 
+def solver_gap(solution) -> float:
+    """The solve's complementarity gap relative to ``max(1, |f|)`` (NLP units)."""
+    result = solution.nlp_result
+    return complementarity_gap(result, solution._nlp) / max(1.0, abs(float(result.f)))
+
+
 def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
-           max_mesh_iterations: int = MAX_MESH_ITERATIONS, max_nodes: int = MAX_NODES):
+           max_mesh_iterations: int = MAX_MESH_ITERATIONS, max_nodes: int = MAX_NODES,
+           tighten: Callable | None = None):
     """Refine from ``scheme``'s mesh until the error estimate is below ``tolerance``.
 
-    ``solve_on(scheme, guess)`` solves one mesh and returns its Solution.  The result is the last
-    mesh's Solution with ``error_estimate`` and ``mesh_history`` set.
+    ``solve_on(scheme, guess)`` solves one mesh and returns its Solution; ``tighten(factor)``
+    returns such a function with the solver's tolerance times ``factor`` (or None).  Once the
+    estimate is met, a solve whose gap exceeds :data:`GAP_SHARE` of the tolerance is redone on
+    the same mesh with the tighter solver (once), which then solves any further mesh.  The
+    result is the last mesh's Solution with ``error_estimate`` and ``mesh_history`` set.
     """
     strategy = STRATEGIES[scheme.refinement](scheme)
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
     sol, last_good, reason = solve_on(scheme, guess), None, ""
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
+    tightened = False                  # this solve redid the last mesh with a tighter solver
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
@@ -152,12 +174,18 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         est, switches = assess(sol, ocp, strategy.jumps(), continuous)
         sol._error_estimate = est
         last_good = sol
-        history.append(_record(scheme, sol, est, strategy.jumps().size))
-        if est.max <= tolerance:
+        history.append(_record(scheme, sol, est, strategy.jumps().size, tightened))
+        tighter = _tighter(tighten, sol, tolerance) if est.max <= tolerance else None
+        if est.max <= tolerance and tighter is None:
             break
         if it == max_mesh_iterations - 1:
             reason = f"max_mesh_iterations={max_mesh_iterations} reached"
             break
+        if tighter is not None:
+            solve_on, tighten, tightened = tighter, None, True
+            sol = solve_on(scheme, sol)
+            continue
+        tightened = False
         span = sol.tf - sol.t0
         jumps = np.array([(s.t - sol.t0) / span for s in switches])
         next_scheme = strategy.next(sol, est, tolerance, jumps)
@@ -184,14 +212,24 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     return final
 
 
+def _tighter(tighten, sol, tolerance: float):
+    """A solve function with a tighter solver tolerance when ``sol``'s solver gap exceeds
+    :data:`GAP_SHARE` of ``tolerance`` (aiming at half that), else None."""
+    gap = solver_gap(sol)
+    if tighten is None or gap <= GAP_SHARE * tolerance:
+        return None
+    return tighten(0.5 * GAP_SHARE * tolerance / gap)
+
+
 def _mesh_size(scheme) -> int:
     return int(scheme.mesh_size)
 
 
-def _record(scheme, sol, est: ErrorEstimate, switches: int) -> MeshRecord:
+def _record(scheme, sol, est: ErrorEstimate, switches: int, tightened: bool = False) -> MeshRecord:
     return MeshRecord(
         mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
         objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
         wall_time=float(sol.stats.get("wall_time", 0.0)), status=sol.status.value, switches=switches,
-        edges=tuple(map(float, est.edges)), errors=tuple(map(float, est.values)),
+        edges=tuple(map(float, est.edges)), errors=tuple(map(float, est.values)), solver_gap=solver_gap(sol),
+        tightened=tightened,
     )

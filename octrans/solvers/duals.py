@@ -1,4 +1,5 @@
-"""A first multiplier estimate at a primal guess: least squares on the KKT stationarity.
+"""Multipliers at a primal point: a first estimate by least squares on the KKT stationarity,
+and the complementarity gap of an interior-point answer.
 
 At a point ``z`` taken from a previous solution (on another mesh), the multipliers of the
 constraints active there solve ``min |grad f + J_A' lam_A + E_B' lam_B|`` (the least-squares
@@ -48,3 +49,22 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
 def _active(v, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     with np.errstate(invalid="ignore"):
         return (v <= lo + ACTIVE * (1 + np.abs(lo))), (v >= hi - ACTIVE * (1 + np.abs(hi)))
+
+
+def complementarity_gap(result, nlp) -> float:
+    """``sum_i |lam_i| d_i`` over the bounds and constraint bounds, with ``d_i`` the distance to
+    the bound the multiplier's sign points at: the barrier's duality gap ``N mu``, which bounds
+    how far an interior-point objective is above the optimum of a convex problem (Wright,
+    *Primal-Dual Interior-Point Methods*, 1997, Ch. 1; Nocedal & Wright Sec. 19.2), in the NLP's
+    (scaled) objective units.  Measured against IPOPT at tol 1e-13: the double integrator and
+    the rocket car (every control at a bound) within 30 % of the objective's excess at tol 1e-4
+    to 1e-8; the brachistochrone (no active bound) about 100x above it."""
+    def part(v, lam, lo, hi) -> float:
+        v, lam = np.asarray(v, dtype=float), np.asarray(lam, dtype=float)
+        with np.errstate(invalid="ignore"):
+            d = np.where(lam > 0, hi - v, v - lo)
+        return float(np.sum(np.abs(lam) * np.where(np.isfinite(d), np.abs(d), 0.0)))
+
+    if result.lam_x is None or result.lam_g is None:
+        return 0.0
+    return part(result.z, result.lam_x, nlp.lbz, nlp.ubz) + part(result.g, result.lam_g, nlp.lbg, nlp.ubg)

@@ -48,6 +48,10 @@ WARM_START_OPTIONS = {
     "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6,
 }
 
+#: the tightest ``tol`` :meth:`Ipopt.tightened` asks for (near double precision on scaled KKT
+#: residuals)
+MIN_TOL = 1e-14
+
 _EVAL_KEYS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
 
 
@@ -81,6 +85,12 @@ class Ipopt(NLPSolver):
         ipopt.setdefault("print_level", 5 if verbose else 0)
         ipopt.setdefault("sb", "yes")
         return {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra}
+
+    def tightened(self, factor: float) -> "Ipopt":
+        """IPOPT with ``tol`` (and ``acceptable_tol``) times ``factor``, at least 1e-14."""
+        tol = max(float(self.settings["tol"]) * factor, MIN_TOL)
+        acceptable = max(float(self.settings.get("acceptable_tol", 1e-6)) * factor, tol)
+        return Ipopt(**{**self.settings, "tol": tol, "acceptable_tol": acceptable})
 
     @staticmethod
     def _warm_duals(solver, nlp: NLP) -> dict:
