@@ -12,33 +12,39 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+from scipy.sparse.linalg import lsmr
 
 #: a row or variable within this (relative) distance of a bound counts as active there
 ACTIVE = 1e-7
-#: Tikhonov term on the normal equations (dependent active rows, e.g. a bound and an equal
-#: end condition on one variable, keep them nonsingular)
-REGULARISATION = 1e-10
+#: LSMR's steps and tolerance for the estimate (measured on orbit raising with HS: the IPOPT
+#: iterations per refined mesh are those of an exact solve)
+LSMR_ITERATIONS = 200
+LSMR_TOLERANCE = 1e-8
 
 
-def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, np.ndarray]:
+def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, np.ndarray] | None:
     """``(lam_g, lam_x)`` at ``z`` from ``grad f``, the constraint Jacobian ``J`` (sparse, m x n)
-    and ``g(z)`` (see the module docstring); zeros where the system cannot be solved."""
+    and ``g(z)`` (see the module docstring); None where the system cannot be solved.
+
+    The least-squares problem ``min |grad + M' y|`` over the active rows ``M`` is solved by LSMR
+    (Fong & Saunders, *SIAM J. Sci. Comput.* 33, 2011), at most :data:`LSMR_ITERATIONS` steps:
+    a warm start needs the multipliers' size and sign, not their digits.  (Measured: the normal
+    equations ``M M'``, dense through a free final time's column, ran out of memory on linear
+    tangent steering at 2000 nodes; a sparse LU of the augmented system took 2.4 s a mesh.)
+    """
     n, m = z.size, g.size
     row_lo, row_hi = _active(g, lbg, ubg)
     var_lo, var_hi = _active(z, lbz, ubz)
     rows, cols = np.flatnonzero(row_lo | row_hi), np.flatnonzero(var_lo | var_hi)
-    M = sp.vstack([sp.csr_matrix(J)[rows], sp.identity(n, format="csr")[cols]]).tocsc()
-    K = (M @ M.T + REGULARISATION * sp.identity(M.shape[0])).tocsc()
     lam_g, lam_x = np.zeros(m), np.zeros(n)
-    if M.shape[0] == 0:
+    M = sp.vstack([sp.csr_matrix(J)[rows], sp.identity(n, format="csr")[cols]]).tocsc()
+    k = M.shape[0]
+    if k == 0:
         return lam_g, lam_x
-    try:
-        y = splu(K).solve(-(M @ grad))
-    except RuntimeError:
-        return lam_g, lam_x
+    y = lsmr(M.T, -np.asarray(grad, dtype=float), atol=LSMR_TOLERANCE, btol=LSMR_TOLERANCE,
+             maxiter=LSMR_ITERATIONS)[0]
     if not np.all(np.isfinite(y)):
-        return lam_g, lam_x
+        return None
     lam_g[rows], lam_x[cols] = y[:rows.size], y[rows.size:]
     for lam, lo, hi, fixed in ((lam_g, row_lo, row_hi, lbg == ubg), (lam_x, var_lo, var_hi, lbz == ubz)):
         lam[~fixed & lo & (lam > 0)] = 0.0

@@ -93,33 +93,38 @@ class Ipopt(NLPSolver):
         return Ipopt(**{**self.settings, "tol": tol, "acceptable_tol": acceptable})
 
     @staticmethod
-    def _warm_duals(solver, nlp: NLP) -> dict:
-        """The NLP's multipliers, or on a new mesh their least-squares estimate at ``z0``."""
+    def _warm_duals(solver, nlp: NLP) -> dict | None:
+        """The NLP's multipliers, or on a new mesh their least-squares estimate at ``z0`` (None
+        if that system cannot be solved)."""
         if nlp.lam_g0 is not None and nlp.lam_x0 is not None:
             return {"lam_g0": nlp.lam_g0, "lam_x0": nlp.lam_x0}
         g, J = solver.get_function("nlp_jac_g")(nlp.z0, [])
         _, grad = solver.get_function("nlp_grad_f")(nlp.z0, [])
-        lam_g, lam_x = least_squares_duals(np.asarray(grad).ravel(), J.sparse(), np.asarray(g).ravel(), nlp.z0,
-                                           nlp.lbz, nlp.ubz, nlp.lbg, nlp.ubg)
-        return {"lam_g0": lam_g, "lam_x0": lam_x}
+        duals = least_squares_duals(np.asarray(grad).ravel(), J.sparse(), np.asarray(g).ravel(), nlp.z0,
+                                    nlp.lbz, nlp.ubz, nlp.lbg, nlp.ubg)
+        return None if duals is None else {"lam_g0": duals[0], "lam_x0": duals[1]}
 
-    def solve(self, nlp: NLP) -> NLPResult:
-        t_build = time.perf_counter()
-        opts = self._nlpsol_options()
+    def _warm(self, nlp: NLP, opts: dict) -> bool:
+        """Whether to start from multipliers; adds :data:`WARM_START_OPTIONS` unless the user
+        set any of them."""
         if set(WARM_START_OPTIONS) & set(opts["ipopt"]):       # the user's own warm start
-            warm = nlp.lam_g0 is not None
-        else:
-            warm = nlp.lam_g0 is not None or nlp.primal_from_solution
-            if warm:
-                opts["ipopt"].update(WARM_START_OPTIONS)
+            return nlp.lam_g0 is not None
+        warm = nlp.lam_g0 is not None or nlp.primal_from_solution
+        if warm:
+            opts["ipopt"].update(WARM_START_OPTIONS)
+        return warm
+
+    @staticmethod
+    def _build(nlp: NLP, opts: dict):
+        """``casadi.nlpsol`` for ``nlp``, with the transcription's structure-aware Hessian; an
+        unknown option is an :class:`UnknownNameError` naming it."""
         if nlp.hess_lag is not None and "hess_lag" not in opts and not opts.get("expand"):
-            # the transcription's structure-aware Hessian instead of differentiating the whole graph
             x, p = ca.MX.sym("x", nlp.n), ca.MX.sym("p", 0)
             lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
             opts["hess_lag"] = ca.Function("nlp_hess_l", [x, p, lf, lg], [nlp.hess_lag(x, lf, lg)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         try:
-            solver = ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g}, opts)
+            return ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g}, opts)
         except RuntimeError as exc:
             msg = str(exc)
             if "No such IPOPT option" in msg:
@@ -130,9 +135,17 @@ class Ipopt(NLPSolver):
                 raise UnknownNameError("option for solver 'ipopt'", msg.splitlines()[-1][:200],
                                        ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"]) from None
             raise
+
+    def solve(self, nlp: NLP) -> NLPResult:
+        t_build = time.perf_counter()
+        opts = self._nlpsol_options()
+        warm = self._warm(nlp, opts)
+        solver = self._build(nlp, opts)
+        duals = self._warm_duals(solver, nlp) if warm else {}
+        if duals is None:                      # no multiplier estimate: start cold after all
+            solver, duals = self._build(nlp, self._nlpsol_options()), {}
         t_setup = time.perf_counter() - t_build
         t0 = time.perf_counter()
-        duals = self._warm_duals(solver, nlp) if warm else {}
         out = solver(x0=nlp.z0, lbx=nlp.lbz, ubx=nlp.ubz, lbg=nlp.lbg, ubg=nlp.ubg, **duals)
         wall = time.perf_counter() - t0
         st = solver.stats()
