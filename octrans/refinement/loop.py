@@ -1,10 +1,13 @@
 """The refinement loop: solve, estimate, refine, warm-start the next mesh, until the tolerance.
 
-Each mesh is solved from the previous mesh's solution (interpolated onto the new mesh); the
-error estimate of :mod:`.error` is raised, at the interval of each bang-bang switch, to the
-error the switch's misplacement causes (:func:`.switches.switch_errors`).  A refinement that
-does not reach the tolerance within ``max_mesh_iterations`` meshes or ``max_nodes`` returns
-its last solution with status ``optimal_inaccurate`` and the reached estimate in the message.
+Each mesh is solved from the previous mesh's solution (interpolated onto the new mesh, and the
+solver given least-squares multipliers there); the error estimate of :mod:`.error` is raised,
+at the interval of each bang-bang switch, to the error the switch's misplacement causes
+(:func:`.switches.switch_errors`).  Once it meets the tolerance, a solve whose interior-point
+complementarity gap takes more than :data:`GAP_SHARE` of the tolerance is redone with a
+tighter solver.  A refinement that does not reach the tolerance within
+``max_mesh_iterations`` meshes or ``max_nodes`` returns its last solution with status
+``optimal_inaccurate`` and the reached estimate in the message.
 """
 from __future__ import annotations
 
