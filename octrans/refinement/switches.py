@@ -110,9 +110,7 @@ def unused_jumps(solution, ocp, placed: np.ndarray) -> np.ndarray:
     by :data:`UNUSED_JUMP` of its range: a steep continuous transition, not a switch.  Only
     jumps that are a repeated mesh time (local schemes) are judged."""
     T = solution.t
-    bounded = [(solution.controls[n], float(ocp.u_bounds[1][i] - ocp.u_bounds[0][i]))
-               for i, n in enumerate(ocp.control_names)
-               if np.isfinite(ocp.u_bounds[0][i]) and np.isfinite(ocp.u_bounds[1][i])]
+    bounded = _bounded_controls(solution, ocp)
     out = []
     for t in np.asarray(placed, dtype=float):
         j = np.flatnonzero((T[:-1] == T[1:]) & np.isclose(T[:-1], t, rtol=0, atol=1e-12 * max(1.0, abs(t))))
@@ -126,14 +124,18 @@ def steep_nodes(solution, ocp) -> np.ndarray:
     :data:`STEEP` of its range: a resolved transition, whose small error says nothing about
     the mesh it would have with fewer nodes (so h refinement removes none of them)."""
     steep = np.zeros(solution.t.size, dtype=bool)
-    for i, name in enumerate(ocp.control_names):
-        width = float(ocp.u_bounds[1][i] - ocp.u_bounds[0][i])
-        if not np.isfinite(width):
-            continue
-        du = np.abs(np.diff(solution.controls[name])) > STEEP * width
+    for u, width in _bounded_controls(solution, ocp):
+        du = np.abs(np.diff(u)) > STEEP * width
         steep[:-1] |= du
         steep[1:] |= du
     return steep
+
+
+def _bounded_controls(solution, ocp) -> list[tuple[np.ndarray, float]]:
+    """``(values at the nodes, upper - lower bound)`` of each control bounded on both sides."""
+    lo, hi = (np.asarray(b, dtype=float) for b in ocp.u_bounds)
+    return [(solution.controls[n], float(hi[i] - lo[i])) for i, n in enumerate(ocp.control_names)
+            if np.isfinite(lo[i]) and np.isfinite(hi[i])]
 
 
 def _sigma_zero(T, sigma, j0, j1) -> float | None:
