@@ -42,10 +42,9 @@ References
 """
 from __future__ import annotations
 
+import functools
 import numbers
 from collections.abc import Callable
-
-import functools
 
 import numpy as np
 import numpy.typing as npt

@@ -134,13 +134,13 @@ def graded(tau: np.ndarray, ratio: float = GRADING) -> np.ndarray:
 
 
 def _lipschitz_spacing(nodes: np.ndarray, h: np.ndarray, slope: float) -> np.ndarray:
-    """At each node the smallest ``min(h_adjacent(t_j)) + slope |t_i - t_j|`` over all nodes j."""
+    """At each node the smallest ``min(h_adjacent(t_j)) + slope |t_i - t_j|`` over all nodes j:
+    ``slope t_i + min_{j <= i} (s_j - slope t_j)`` from the left, and its mirror from the right,
+    each a running minimum."""
     s = np.minimum(np.concatenate([h[:1], h]), np.concatenate([h, h[-1:]]))
-    for i in range(1, s.size):
-        s[i] = min(s[i], s[i - 1] + slope * h[i - 1])
-    for i in range(s.size - 2, -1, -1):
-        s[i] = min(s[i], s[i + 1] + slope * h[i])
-    return s
+    left = slope * nodes + np.minimum.accumulate(s - slope * nodes)
+    right = -slope * nodes + np.minimum.accumulate((s + slope * nodes)[::-1])[::-1]
+    return np.minimum(left, right)
 
 
 def place_jumps(tau: np.ndarray, jumps: np.ndarray) -> np.ndarray:

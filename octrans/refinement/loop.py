@@ -60,7 +60,7 @@ class MeshRecord:
     errors: tuple = ()
     #: the solver's complementarity gap relative to ``max(1, |f|)`` (:func:`solver_gap`)
     solver_gap: float = 0.0
-    #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`_polish`)
+    #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`refine`)
     tightened: bool = False
 
 
@@ -74,9 +74,7 @@ class HStrategy:
         self.grading = float(scheme.mesh_grading)
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
-        protected = steep_nodes(solution, solution._ocp)
-        if protected.size != self.mesh.tau.size:
-            protected = None
+        protected = steep_nodes(solution, solution._ocp)          # one per node of self.mesh
         self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps, self.grading, protected)
         return self.cls(mesh=self.mesh.tau)
 
@@ -172,12 +170,12 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
             break
-        placed = sol.t0 + (sol.tf - sol.t0) * strategy.jumps()
-        continuous = np.concatenate([continuous, unused_jumps(sol, ocp, placed)])
-        est, switches = assess(sol, ocp, strategy.jumps(), continuous)
+        pinned = strategy.jumps()
+        continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
+        est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
         last_good = sol
-        history.append(_record(scheme, sol, est, strategy.jumps().size, tightened))
+        history.append(_record(scheme, sol, est, pinned.size, tightened))
         tighter = _tighter(tighten, sol, tolerance) if est.max <= tolerance else None
         if est.max <= tolerance and tighter is None:
             break
