@@ -7,7 +7,7 @@ import numbers
 import time
 from typing import Any
 
-from . import registry
+from . import kernels, registry
 from .errors import DefinitionError, DefinitionTypeError, SolveError
 from .problem import Problem
 from .refinement.loop import MAX_MESH_ITERATIONS, MAX_NODES, refine
@@ -102,6 +102,7 @@ def solve(
     max_nodes: int = MAX_NODES,
     raise_on_failure: bool = False,
     verbose: bool = False,
+    compile: Any = None,
 ):
     """Transcribe ``problem``, solve the NLP and return a :class:`~octrans.solution.Solution`.
 
@@ -132,6 +133,12 @@ def solve(
         Raise :class:`~octrans.errors.SolveError` instead of returning ``success == False``.
     verbose : bool
         Print the solver's line per iteration.
+    compile : "auto", True or False, optional
+        Compile the NLP's derivative kernels to machine code (:mod:`octrans.kernels`): ``"auto"``
+        where the work per evaluation pays for it and a C compiler is found, ``True`` always (an
+        error without a compiler), ``False`` never.  Default: the environment variable
+        ``OCTRANS_COMPILE``, else ``"auto"``.  ``sol.stats`` reports the kernels compiled, loaded
+        from the cache and interpreted, and ``kernel_compile_time``.
     """
     if not isinstance(problem, Problem):
         raise DefinitionTypeError(f"solve() needs an octrans Problem, got {type(problem).__name__}")
@@ -143,17 +150,18 @@ def solve(
     if verbose:
         options.setdefault("verbose", True)
     nlp_solver = _solver(solver, options)
+    compile_mode = kernels.resolve_mode(compile)
     if tolerance is not None:
         _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes)
     ocp = problem.compile()
     if tolerance is None:
-        sol = _solve_mesh(ocp, scheme, nlp_solver, guess)
+        sol = _solve_mesh(ocp, scheme, nlp_solver, guess, compile_mode)
     else:
         def tighten(factor):
             tight = nlp_solver.tightened(factor)
-            return None if tight is None else (lambda sch, g: _solve_mesh(ocp, sch, tight, g))
+            return None if tight is None else (lambda sch, g: _solve_mesh(ocp, sch, tight, g, compile_mode))
 
-        sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g), scheme, ocp, tolerance=float(tolerance),
+        sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g, compile_mode), scheme, ocp, tolerance=float(tolerance),
                      guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes, tighten=tighten)
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
@@ -173,10 +181,11 @@ def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max
                               "the built-in schemes all do")
 
 
-def _solve_mesh(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess):
+def _solve_mesh(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess, compile_mode: str = "auto"):
     """Transcribe, solve and reconstruct on one mesh, with the time split in ``sol.stats``."""
     t_start = time.perf_counter()
-    nlp = scheme.transcribe(ocp, guess=guess)
+    with kernels.compilation(compile_mode) as kernel_log:
+        nlp = scheme.transcribe(ocp, guess=guess)
     t_transcribe = time.perf_counter() - t_start
     result = nlp_solver.solve(nlp)
     t_solve_end = time.perf_counter()
@@ -189,5 +198,6 @@ def _solve_mesh(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess):
         "transcribe_time": t_transcribe,
         "solve_time": result.stats.get("solve_time", t_solve_end - t_start - t_transcribe),
         "reconstruct_time": t_end - t_solve_end,
+        **kernel_log.as_stats(),
     })
     return sol

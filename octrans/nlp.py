@@ -112,6 +112,8 @@ class NLP:
     primal_from_solution: bool = False
     #: optional structure-aware ``triu`` Hessian of the Lagrangian, ``(z, lam_f, lam_g) -> H``
     hess_lag: ca.Function | None = None
+    #: optional structure-aware constraint Jacobian, ``z -> (g, dg/dz)``
+    jac_g: ca.Function | None = None
 
     @property
     def n(self) -> int:
@@ -141,7 +143,7 @@ class NLPFunctions:
         lam_g = ca.MX.sym("lam_g", nlp.m)
         self.fg = ca.Function("fg", [z], [f, g])
         self.grad_f = ca.Function("grad_f", [z], [f, ca.gradient(f, z)])
-        self.jac_g = ca.Function("jac_g", [z], [g, ca.jacobian(g, z)])
+        self.jac_g = nlp.jac_g if nlp.jac_g is not None else ca.Function("jac_g", [z], [g, ca.jacobian(g, z)])
         if nlp.hess_lag is not None:
             self.hess_lag = nlp.hess_lag
         else:
@@ -150,14 +152,13 @@ class NLPFunctions:
             self.hess_lag = ca.Function("hess_lag", [z, lam_f, lam_g], [hess])
         self.jac_g_sparsity = self.jac_g.sparsity_out(1)
         self.hess_sparsity = self.hess_lag.sparsity_out(0)
-        self._z, self._f = z, f
+        self._z, self._f, self._g = z, f, g
 
     @cached_property
     def jac_g_dependence(self) -> ca.Sparsity:
         """Which variables each nonzero of the constraint Jacobian (CCS order) depends on: its
         rows are the nonzeros, its columns the variables (zero rows: constant entries)."""
-        z = ca.MX.sym("z", self._z.shape[0])
-        return ca.jacobian_sparsity(self.jac_g(z)[1].nz[:], z)
+        return ca.jacobian_sparsity(ca.jacobian(self._g, self._z).nz[:], self._z)
 
     @cached_property
     def hess_f_sparsity(self) -> ca.Sparsity:

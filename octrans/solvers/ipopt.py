@@ -123,6 +123,9 @@ class Ipopt(NLPSolver):
             lf, lg = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
             opts["hess_lag"] = ca.Function("nlp_hess_l", [x, p, lf, lg], [nlp.hess_lag(x, lf, lg)],
                                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        if nlp.jac_g is not None and "jac_g" not in opts:
+            x, p = ca.MX.sym("x", nlp.n), ca.MX.sym("p", 0)
+            opts["jac_g"] = ca.Function("nlp_jac_g", [x, p], nlp.jac_g(x), ["x", "p"], ["g", "jac_g_x"])
         try:
             return ca.nlpsol("octrans_ipopt", "ipopt", {"x": nlp.z, "f": nlp.f, "g": nlp.g}, opts)
         except RuntimeError as exc:

@@ -29,12 +29,16 @@ class ConstraintRows:
     def __init__(self):
         self.layout = Layout()
         self._g, self._lb, self._ub = [], [], []
+        #: each block's scaled rows as an MX column, by name (:mod:`.jacobian` differentiates
+        #: the blocks it has no kernel for one by one)
+        self.expressions: dict[str, ca.MX] = {}
 
     def add(self, name: str, expr: ca.MX, lo, hi, scale) -> None:
         """Rows ``lo <= expr <= hi`` (user units, broadcast to ``expr``'s shape), divided by ``scale``."""
         shape = (int(expr.size1()), int(expr.size2()))
         blk = self.layout.add(name, shape, scale)
         self._g.append(ca.reshape(expr / ca.DM(blk.scale), -1, 1))
+        self.expressions[name] = self._g[-1]
         self._lb.append((np.broadcast_to(lo, shape) / blk.scale).ravel(order="F"))
         self._ub.append((np.broadcast_to(hi, shape) / blk.scale).ravel(order="F"))
 
@@ -110,7 +114,7 @@ def assemble(ocp: OCP, V: Layout, z: ca.MX, col: Collocation, lower: dict, upper
             lower[name], upper[name] = spec.bounds
     lbz, ubz = V.pack(lower), V.pack(upper)
     z0 = np.clip(V.pack(guess), lbz, ubz)
-    info = {**info, "ocp": ocp, "equality_constraints": int(np.sum(lbg == ubg))}
+    info = {**info, "ocp": ocp, "equality_constraints": int(np.sum(lbg == ubg)), "row_expressions": rows.expressions}
     return NLP(z, J, g, lbz, ubz, lbg, ubg, z0, V, rows.layout, info)
 
 

@@ -22,6 +22,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from ..kernels import kernel
+
 
 @dataclass
 class Term:
@@ -39,12 +41,35 @@ class Term:
 
 
 def local_hessian(fn: ca.Function, n_weights_inputs: int) -> ca.Function:
-    """Hessian w.r.t. its first input (the stacked local arguments) of the scalar output of ``fn``."""
+    """Hessian w.r.t. its first input (the stacked local arguments) of the scalar output of ``fn``,
+    with its structural sparsity (only those entries reach the NLP's pattern)."""
     ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     out = fn(*ins)
     out = out[0] if isinstance(out, (list, tuple)) else out
     H, _ = ca.hessian(out, ins[0])
-    return ca.Function(fn.name() + "_hess", ins, [ca.densify(H)])
+    return ca.Function(fn.name() + "_hess", ins, [H])
+
+
+def nonzero_positions(sparsity: ca.Sparsity) -> np.ndarray:
+    """``pos[i, j]``: the index of entry ``(i, j)`` among the nonzeros (CCS order), -1 if none."""
+    pos = np.full((sparsity.size1(), sparsity.size2()), -1, dtype=np.int64)
+    r, c = sparsity.get_triplet()
+    pos[np.asarray(r, int), np.asarray(c, int)] = np.arange(sparsity.nnz())
+    return pos
+
+
+def mapped_nonzeros(fn: ca.Function, instances: int, args: list, heavy: bool) -> ca.MX:
+    """The output nonzeros of ``fn`` (compiled by :func:`~octrans.kernels.kernel` where that
+    pays) at every instance, instance after instance: ``fn.nnz_out(0) * instances`` values."""
+    compiled = kernel(fn, instances)
+    mapped = compiled.map(instances, "thread", 2) if heavy else compiled.map(instances)
+    return ca.vec(mapped(*args).nz[:])
+
+
+#: the work per Hessian call (instances x local entries) above which two threads evaluate it;
+#: measured on the tether (399 intervals x 24^2 entries: faster with threads) against the
+#: brachistochrone at 50-800 nodes (slower)
+THREADED_WORK = 100_000
 
 
 def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
@@ -52,6 +77,8 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
     rows_all, cols_all, maps = [], [], []
     for t in terms:
         K, dim, _ = t.index.shape
+        local = nonzero_positions(t.hess.sparsity_out(0))
+        nnz = t.hess.nnz_out(0)
         # all (k, i, j, r, s) combinations of the affine maps
         ii, jj = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
         a = t.index[:, ii, :, None]            # (K, dim, dim, R, 1)
@@ -59,11 +86,10 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
         ca_ = t.coef[:, ii, :, None] * t.coef[:, jj, None, :]
         a, b = np.broadcast_arrays(a, b)
         ca_ = np.broadcast_to(ca_, a.shape)
-        src = (np.arange(K)[:, None, None, None, None] * dim * dim + jj[None, :, :, None, None] * dim
-               + ii[None, :, :, None, None])  # column-major flat index into the mapped output
-        src = np.broadcast_to(src, a.shape)
-        keep = (ca_ != 0) & (a <= b)
-        maps.append((a[keep], b[keep], ca_[keep], src[keep], K * dim * dim))
+        at = local[ii, jj][None, :, :, None, None]
+        src = np.broadcast_to(np.arange(K)[:, None, None, None, None] * nnz + at, a.shape)
+        keep = (ca_ != 0) & (a <= b) & (at >= 0)
+        maps.append((a[keep], b[keep], ca_[keep], src[keep], K * nnz))
         rows_all.append(a[keep])
         cols_all.append(b[keep])
     rows = np.concatenate(rows_all) if rows_all else np.zeros(0, int)
@@ -73,19 +99,12 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
     pattern_cols, pattern_rows = keys // nz, keys % nz
     colind = np.searchsorted(pattern_cols, np.arange(nz + 1))
     sparsity = ca.Sparsity(nz, nz, colind.tolist(), pattern_rows.tolist())
-    total = None
+    total = ca.MX.zeros(keys.size, 1)
     for t, (a, b, c, src, nsrc) in zip(terms, maps):
         pos = np.searchsorted(keys, b.astype(np.int64) * nz + a)
         M = sp.csc_matrix((c, (pos, src)), shape=(keys.size, nsrc))
-        K = t.index.shape[0]
-        dim = t.index.shape[1]
-        # two threads pay off only when there is real work per call (the tether: 399 x 24^2)
-        mapped = t.hess.map(K, "thread", 2) if K * dim * dim >= 100_000 else t.hess.map(K)
-        Hk = mapped(*t.args)  # dim x (dim * K)
-        vals = ca.mtimes(ca.DM(M), ca.vec(Hk))
-        total = vals if total is None else total + vals
-    if total is None:
-        total = ca.MX(0, 1)
+        K, dim = t.index.shape[:2]
+        total += ca.mtimes(ca.DM(M), mapped_nonzeros(t.hess, K, t.args, K * dim * dim >= THREADED_WORK))
     return sparsity, total
 
 

@@ -154,6 +154,7 @@ class LocalCollocation(Transcription):
         info = {"transcription": self.name, "nodes": N, "tau": tau, "interval_function": F}
         nlp = assemble(ocp, V, z, col, lower, upper, self._guess(ocp, guess), info)
         nlp.hess_lag = self._structured_hessian(ocp, nlp, F, X, U, mid, P, T, H, t0, tf)
+        nlp.jac_g = self._structured_jacobian(ocp, nlp, F, X, U, mid, P, T, H, t0, tf)
         transfer_multipliers(nlp, guess)
         return nlp
 
@@ -162,7 +163,65 @@ class LocalCollocation(Transcription):
         """Normalised times of the interval midpoints."""
         return 0.5 * (self.tau[:-1] + self.tau[1:])
 
-    # -- structure-aware Hessian ----------------------------------------------------------
+    # -- structure-aware derivatives ----------------------------------------------------
+    def _interval_arguments(self, ocp: OCP, V: Layout, X, U, mid, P, T, H):
+        """Every interval's local argument ``w = [xl, ul, xr, ur, (xm, um), p, tl, h]``: its
+        affine map from ``z`` (:func:`.hessian.affine_index`) and its MX value (dim x N-1)."""
+        from . import hessian as hs
+
+        N, tau, nx = self.nodes, self.tau, ocp.nx
+        k = np.arange(N - 1)
+        blocks = [self._node_block(ocp, V, k, 0, nx), self._node_block(ocp, V, k, nx, nx + ocp.nu),
+                  self._node_block(ocp, V, k + 1, 0, nx), self._node_block(ocp, V, k + 1, nx, nx + ocp.nu)]
+        if self.midpoint_variables:
+            blocks += [self._node_block(ocp, V, k, 0, nx, "mid"), self._node_block(ocp, V, k, nx, nx + ocp.nu, "mid")]
+        dtau = np.diff(tau)
+        blocks += [hs.parameter_block(V, ocp.p_scale, N - 1), hs.time_block(V, ocp.t_scale, 1 - tau[:-1], tau[:-1]),
+                   hs.time_block(V, ocp.t_scale, -dtau, dtau)]
+        index, coef = hs.affine_index(blocks)
+        w_all = ca.vertcat(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid, ca.repmat(P, 1, N - 1), T[:, :-1], H)
+        return index, coef, w_all
+
+    @staticmethod
+    def _node_block(ocp: OCP, V: Layout, cols, lo, hi, block="nodes"):
+        from . import hessian as hs
+
+        sw = np.concatenate([ocp.x_scale, ocp.u_scale])
+        return hs.variable_block(V[block].start, ocp.nx + ocp.nu, cols, lo, hi, sw)
+
+    def _path_point_sets(self, ocp: OCP, V: Layout, X, U, mid):
+        """``(x_block, u_block, tau, X, U)`` of the nodes (and midpoints) in the ``"path"`` block's order."""
+        nx, nw, N = ocp.nx, ocp.nx + ocp.nu, self.nodes
+        nodes = np.arange(N)
+        sets = [(self._node_block(ocp, V, nodes, 0, nx), self._node_block(ocp, V, nodes, nx, nw), self.tau, X, U)]
+        if self.midpoint_variables:
+            km = np.arange(N - 1)
+            sets.append((self._node_block(ocp, V, km, 0, nx, "mid"), self._node_block(ocp, V, km, nx, nw, "mid"),
+                         self.tau_mid, *mid))
+        return sets
+
+    def _local_interval(self, F: ca.Function, dim: int):
+        """``(w, G, Q)``: the interval function of one stacked SX argument ``w``."""
+        w = ca.SX.sym("w", dim)
+        sizes = [F.size1_in(i) for i in range(F.n_in())]
+        G, Q = F(*ca.vertsplit(w, np.cumsum([0] + sizes).tolist()))
+        return w, G, Q
+
+    def _structured_jacobian(self, ocp: OCP, nlp: NLP, F, X, U, mid, P, T, H, t0, tf):
+        """``jac_g`` assembled from per-interval defect and per-point path Jacobians
+        (:mod:`.jacobian`); CasADi's for the end-value and event rows."""
+        from . import jacobian as jc
+
+        V, C = nlp.variables, nlp.constraints
+        index, coef, w_all = self._interval_arguments(ocp, V, X, U, mid, P, T, H)
+        w, G, _ = self._local_interval(F, index.shape[1])
+        defects = C["defects"]
+        terms = [jc.RowTerm(ca.Function("interval_defects", [w], [G]), jc.block_rows(defects, self.nodes - 1),
+                            defects.scale[:, 0], index, coef, w_all)]
+        if "path" in C:
+            terms += jc.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid), P, t0, tf)
+        return jc.assemble(terms, nlp)
+
     def _structured_hessian(self, ocp: OCP, nlp: NLP, F, X, U, mid, P, T, H, t0, tf):
         """``triu`` Hessian of the Lagrangian assembled from per-interval, per-node and end-point
         Hessians (:mod:`.hessian`); ``None`` when the objective is not affine in the integrals or
@@ -173,41 +232,19 @@ class LocalCollocation(Transcription):
         if c_q is None:
             return None
         V, C = nlp.variables, nlp.constraints
-        N, tau = self.nodes, self.tau
-        nx, nu = ocp.nx, ocp.nu
-        nw = nx + nu
-        sw = np.concatenate([ocp.x_scale, ocp.u_scale])
+        N, nx = self.nodes, ocp.nx
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
-
-        def node(cols, lo, hi, block="nodes"):
-            return hs.variable_block(V[block].start, nw, cols, lo, hi, sw)
-
-        # intervals: w = [xl, ul, xr, ur, (xm, um), p, tl, h]
-        k = np.arange(N - 1)
-        blocks = [node(k, 0, nx), node(k, nx, nw), node(k + 1, 0, nx), node(k + 1, nx, nw)]
-        if self.midpoint_variables:
-            blocks += [node(k, 0, nx, "mid"), node(k, nx, nw, "mid")]
-        dtau = np.diff(tau)
-        blocks += [hs.parameter_block(V, ocp.p_scale, N - 1), hs.time_block(V, ocp.t_scale, 1 - tau[:-1], tau[:-1]),
-                   hs.time_block(V, ocp.t_scale, -dtau, dtau)]
-        index, coef = hs.affine_index(blocks)
-        w = ca.SX.sym("w", index.shape[1])
-        sizes = [F.size1_in(i) for i in range(F.n_in())]
-        G, Q = F(*ca.vertsplit(w, np.cumsum([0] + sizes).tolist()))
+        index, coef, w_all = self._interval_arguments(ocp, V, X, U, mid, P, T, H)
+        w, G, Q = self._local_interval(F, index.shape[1])
         mu, phi = ca.SX.sym("mu", G.size1()), ca.SX.sym("phi", ocp.nq)
         ell = ca.Function("interval_lagrangian", [w, mu, phi], [ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)])
-        w_all = ca.vertcat(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid, ca.repmat(P, 1, N - 1), T[:, :-1], H)
         phi_all = ca.repmat(lam_f * ca.DM(c_q), 1, N - 1) if ocp.nq else ca.MX(0, N - 1)
         terms = [hs.Term(hs.local_hessian(ell, 2), index, coef,
                          [w_all, hs.block_multipliers(C, "defects", lam_g), phi_all])]
-        # path constraints at the nodes (and midpoints): w = [x, u, p, t]
         if "path" in C:
-            point_sets = [(node(np.arange(N), 0, nx), node(np.arange(N), nx, nw), tau, X, U)]
-            if self.midpoint_variables:
-                km = np.arange(N - 1)
-                point_sets.append((node(km, 0, nx, "mid"), node(km, nx, nw, "mid"), self.tau_mid, *mid))
-            terms += hs.path_terms(ocp, V, C, point_sets, P, t0, tf, lam_g)
-        terms.append(hs.endpoint_term(ocp, V, C, node(np.array([0]), 0, nx), node(np.array([N - 1]), 0, nx),
+            terms += hs.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid), P, t0, tf, lam_g)
+        terms.append(hs.endpoint_term(ocp, V, C, self._node_block(ocp, V, np.array([0]), 0, nx),
+                                      self._node_block(ocp, V, np.array([N - 1]), 0, nx),
                                       X[:, 0], X[:, -1], t0, tf, P, lam_f, lam_g))
         sparsity, values = hs.assemble(terms, nlp.n)
         return ca.Function("hess_lag", [nlp.z, lam_f, lam_g], [ca.MX(sparsity, values)],

@@ -1,0 +1,203 @@
+"""Compiled derivative kernels: CasADi code generation, the system C compiler, a disk cache.
+
+A transcription evaluates a few small CasADi functions (one interval's Lagrangian Hessian, its
+constraint Jacobian, one point's path constraints) mapped over the whole mesh.  Interpreted by
+CasADi's virtual machine they cost about 7 ns per instruction; generated as C, compiled and
+loaded back with :func:`casadi.external` about 0.6 ns (measured on the librating tether's
+Hermite--Simpson interval Hessian, 32,663 instructions, 399 intervals: 96 ms -> 7.8 ms).
+
+Shared objects are cached on disk, keyed by a hash of the generated code, the compiler and its
+flags, so a second solve of the same problem (another mesh, another current, another process)
+compiles nothing.  A cache file is written under a temporary name and renamed into place, so
+concurrent processes never load a half-written object.
+
+Whether kernels are compiled is set per call (``oc.solve(..., compile=)``) or by the
+environment variable ``OCTRANS_COMPILE``: ``"auto"`` (the default) compiles the kernels whose
+work per evaluation pays for it when a C compiler is found and says once, with a warning, when
+none is; ``True`` compiles every kernel and is an error without a compiler; ``False`` never
+compiles.  The cache lives in ``OCTRANS_CACHE_DIR``, else ``$XDG_CACHE_HOME/octrans/kernels``,
+else ``~/.cache/octrans/kernels``; ``OCTRANS_CC`` names the compiler (else ``cc``, ``gcc``,
+``clang``).
+"""
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+
+from .errors import DefinitionError, OctransError
+
+MODE_ENV = "OCTRANS_COMPILE"
+CACHE_ENV = "OCTRANS_CACHE_DIR"
+COMPILER_ENV = "OCTRANS_CC"
+
+#: under ``"auto"``, kernels with fewer instructions x instances per evaluation stay
+#: interpreted: at 7 ns per instruction they cost under 1 ms a call, and the brachistochrone
+#: or double integrator at 50-400 nodes (1e4-1e5) solve in less time than one compilation
+AUTO_MIN_WORK = 150_000
+
+#: gcc flags by kernel size.  -O1 runs the librating tether's interval Hessian (32,663
+#: instructions) in 7.8 ms a call over 399 intervals (-O0: 19.7 ms, -O2/-O3: 7.7 ms) and compiles
+#: its 780 kB of C in 14 s (-O0: 2.4 s), once: the object is cached.  The time is register
+#: allocation over one straight-line function, superlinear in its size, so kernels above
+#: :data:`LARGE_KERNEL` instructions are built at -O0.
+SMALL_FLAGS = ("-O1",)
+LARGE_FLAGS = ("-O0",)
+LARGE_KERNEL = 50_000
+
+_COMMON_FLAGS = ("-shared", "-fPIC", "-w")
+_CHOICES = {"auto": "auto", True: "on", False: "off", "on": "on", "off": "off"}
+
+
+class CompilerNotFound(OctransError, RuntimeError):
+    """``compile=True`` was asked for but no C compiler was found."""
+
+
+@dataclass
+class KernelLog:
+    """What one transcription did with its kernels (reported in ``sol.stats``)."""
+
+    mode: str = "auto"
+    compiled: int = 0
+    from_cache: int = 0
+    interpreted: int = 0
+    compile_time: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    def as_stats(self) -> dict:
+        return {"kernels_compiled": self.compiled, "kernels_from_cache": self.from_cache,
+                "kernels_interpreted": self.interpreted, "kernel_compile_time": self.compile_time}
+
+
+_current: contextvars.ContextVar[KernelLog | None] = contextvars.ContextVar("octrans_kernels", default=None)
+_loaded: dict[Path, ca.Function] = {}
+_warned_no_compiler = False
+
+
+def resolve_mode(compile) -> str:
+    """``"auto"``, ``"on"`` or ``"off"`` from the ``compile=`` argument (``None``: the
+    environment variable, else ``"auto"``)."""
+    if compile is None:
+        raw = os.environ.get(MODE_ENV, "auto").strip().lower()
+        env = {"auto": "auto", "1": "on", "true": "on", "yes": "on", "on": "on",
+               "0": "off", "false": "off", "no": "off", "off": "off"}
+        if raw not in env:
+            raise DefinitionError(f"{MODE_ENV}={raw!r} is not understood; use auto, 1 or 0")
+        return env[raw]
+    key = compile.lower() if isinstance(compile, str) else compile
+    if not isinstance(key, (str, bool)) or key not in _CHOICES:
+        raise DefinitionError(f"compile must be 'auto', True or False, got {compile!r}")
+    return _CHOICES[key]
+
+
+@contextlib.contextmanager
+def compilation(compile=None):
+    """Within the block, transcriptions compile kernels as ``compile`` says; yields the
+    :class:`KernelLog` of what they did."""
+    log = KernelLog(mode=resolve_mode(compile))
+    token = _current.set(log)
+    try:
+        yield log
+    finally:
+        _current.reset(token)
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``OCTRANS_CC``, else the first of cc, gcc, clang on the path."""
+    named = os.environ.get(COMPILER_ENV)
+    if named:
+        return shutil.which(named)
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are kept (see the module docstring)."""
+    if os.environ.get(CACHE_ENV):
+        return Path(os.environ[CACHE_ENV])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "octrans" / "kernels"
+
+
+def kernel(fn: ca.Function, instances: int) -> ca.Function:
+    """``fn`` compiled to machine code when the current mode says so (else ``fn`` itself),
+    for a kernel evaluated ``instances`` times per call."""
+    log = _current.get() or KernelLog(mode=resolve_mode(None))
+    if log.mode == "off" or (log.mode == "auto" and fn.n_instructions() * instances < AUTO_MIN_WORK):
+        log.interpreted += 1
+        return fn
+    cc = find_compiler()
+    if cc is None:
+        if log.mode == "on":
+            raise CompilerNotFound("compile=True needs a C compiler: none of cc, gcc, clang is on the path "
+                                   f"(or set {COMPILER_ENV}); use compile='auto' or False to run interpreted")
+        _say_no_compiler(log)
+        log.interpreted += 1
+        return fn
+    return _load_or_build(fn, cc, log)
+
+
+def _say_no_compiler(log: KernelLog) -> None:
+    global _warned_no_compiler
+    note = (f"octrans: no C compiler found (cc, gcc, clang, or {COMPILER_ENV}); derivative kernels run "
+            f"interpreted by CasADi, several times slower on large meshes; {MODE_ENV}=0 silences this")
+    log.notes.append(note)
+    if not _warned_no_compiler:
+        _warned_no_compiler = True
+        warnings.warn(note, RuntimeWarning, stacklevel=3)
+
+
+def _load_or_build(fn: ca.Function, cc: str, log: KernelLog) -> ca.Function:
+    flags = (*(LARGE_FLAGS if fn.n_instructions() > LARGE_KERNEL else SMALL_FLAGS), *_COMMON_FLAGS)
+    name = fn.name()
+    gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(fn)
+    code = gen.dump()
+    digest = hashlib.sha256("\0".join([code, cc, *flags, ca.__version__]).encode()).hexdigest()[:24]
+    target = cache_dir() / f"{name}_{digest}.so"
+    if target in _loaded:
+        log.from_cache += 1
+        return _loaded[target]
+    if target.exists():
+        log.from_cache += 1
+    else:
+        started = time.perf_counter()
+        _build(code, target, cc, flags)
+        log.compile_time += time.perf_counter() - started
+        log.compiled += 1
+    loaded = ca.external(name, str(target))
+    _loaded[target] = loaded
+    return loaded
+
+
+def _build(code: str, target: Path, cc: str, flags: tuple[str, ...]) -> None:
+    """Compile ``code`` into the shared object ``target``, atomically (temporary name, rename)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, source = tempfile.mkstemp(suffix=".c", prefix=target.stem + ".", dir=target.parent)
+    obj = source[:-2] + ".so"
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(code)
+        done = subprocess.run([cc, *flags, "-o", obj, source], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise OctransError(f"compiling the kernel {target.stem} with {cc} failed "
+                               f"(exit {done.returncode}): {done.stderr.strip()[-400:]}; "
+                               f"set {MODE_ENV}=0 to run interpreted")
+        os.replace(obj, target)
+    finally:
+        for path in (source, obj):
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(path)

@@ -1,0 +1,136 @@
+"""Structure-aware constraint Jacobian for transcribed NLPs.
+
+Most constraint rows of a transcription come in instances of one small function: the defects
+of interval ``k`` are ``r(w_k)`` and a path constraint at point ``k`` is ``c(w_k)``, with local
+arguments ``w_k = A_k z + const`` affine in the flat variables (as in :mod:`.hessian`).  Their
+Jacobian is ``dr/dz = r'(w_k) A_k``: one mapped kernel evaluates the small dense ``r'(w_k)`` of
+every instance and one constant sparse matrix scatters them onto the nonzeros of the NLP's
+Jacobian.  The remaining rows (fixed end values, event constraints) are few and are
+differentiated by CasADi.  Differentiating the assembled graph instead colours the banded
+Jacobian and sweeps the whole mesh once per colour.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from .hessian import mapped_nonzeros, nonzero_positions
+
+
+@dataclass
+class RowTerm:
+    """``instances`` copies of constraint rows ``g[rows[k]] = fn(w_k) / scale``.
+
+    ``index``/``coef`` as in :class:`.hessian.Term` (``(instances, dim, R)``); ``rows``
+    ``(instances, m)``: the position in ``g`` of each output; ``scale`` ``(m,)``: the rows' scale;
+    ``arg``: the MX local arguments, ``dim x instances``.
+    """
+
+    fn: ca.Function
+    rows: np.ndarray
+    scale: np.ndarray
+    index: np.ndarray
+    coef: np.ndarray
+    arg: ca.MX
+
+
+def local_jacobian(fn: ca.Function) -> ca.Function:
+    """The Jacobian of ``fn``'s first output with respect to its only input (structurally sparse)."""
+    w = ca.SX.sym("w", fn.sparsity_in(0))
+    out = fn(w)
+    out = out[0] if isinstance(out, (list, tuple)) else out
+    return ca.Function(fn.name() + "_jac", [w], [ca.jacobian(out, w)])
+
+
+def block_rows(block, instances: int) -> np.ndarray:
+    """``(instances, rows)`` positions in ``g`` of a constraint block stored column-major, one
+    column per instance."""
+    m = block.shape[0]
+    return block.start + np.arange(instances)[:, None] * m + np.arange(m)[None, :]
+
+
+def _entries(t: RowTerm, jac: ca.Function):
+    """``(row, col, coef, source)`` of every structurally nonzero contribution of a term
+    (``jac``: its local Jacobian); ``source`` indexes the mapped kernel's nonzeros."""
+    K, dim, R = t.index.shape
+    m = t.rows.shape[1]
+    local = nonzero_positions(jac.sparsity_out(0))
+    nnz = jac.nnz_out(0)
+    i, j, r = np.meshgrid(np.arange(m), np.arange(dim), np.arange(R), indexing="ij")
+    row = np.broadcast_to(t.rows[:, :, None, None], (K, m, dim, R))
+    col = t.index[:, None, :, :]
+    coef = t.coef[:, None, :, :] / np.asarray(t.scale, float)[None, :, None, None]
+    at = local[i, j][None]
+    src = np.arange(K)[:, None, None, None] * nnz + at
+    row, col, coef, src, at = np.broadcast_arrays(row, col, coef, src, at)
+    keep = (coef != 0) & (at >= 0)
+    return row[keep], col[keep], coef[keep], src[keep], K * nnz
+
+
+#: instructions per Jacobian call above which two threads evaluate it (the librating tether's
+#: defects: 399 x 6,637 runs faster with them; small problems slower)
+THREADED_WORK = 2_000_000
+
+
+def assemble(terms: list[RowTerm], nlp) -> ca.Function:
+    """``jac_g: z -> (g, dg/dz)`` of ``nlp`` from the terms, with CasADi's Jacobian of each
+    constraint block they leave (end values, events: a few rows, differentiated block by block
+    so that no sweep runs through the mesh's kernels)."""
+    z, C = nlp.z, nlp.constraints
+    n, m = nlp.n, nlp.m
+    covered = np.zeros(m, bool)
+    for t in terms:
+        covered[t.rows.ravel()] = True
+    jacobians = [local_jacobian(t.fn) for t in terms]
+    parts = [_entries(t, jac) for t, jac in zip(terms, jacobians)]
+    rest = []                                        # (jacobian, its rows in g, its columns)
+    for name, expr in nlp.info["row_expressions"].items():
+        block = C[name]
+        if covered[block.start:block.stop].any():
+            continue
+        J = ca.jacobian(expr, z)
+        rr, cc = J.sparsity().get_triplet()
+        rest.append((J, block.start + np.asarray(rr, int), np.asarray(cc, int)))
+    rows = np.concatenate([p[0] for p in parts] + [r for _, r, _ in rest] + [np.zeros(0, int)]).astype(np.int64)
+    cols = np.concatenate([p[1] for p in parts] + [c for _, _, c in rest] + [np.zeros(0, int)]).astype(np.int64)
+    keys = np.unique(cols * m + rows)                       # CCS order: column-major
+    colind = np.searchsorted(keys // m, np.arange(n + 1))
+    sparsity = ca.Sparsity(m, n, colind.tolist(), (keys % m).tolist())
+    values = ca.MX.zeros(keys.size, 1)
+    for t, jac, (row, col, coef, src, nsrc) in zip(terms, jacobians, parts):
+        K = t.index.shape[0]
+        pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
+        M = sp.csc_matrix((coef, (pos, src)), shape=(keys.size, nsrc))
+        values += ca.mtimes(ca.DM(M), mapped_nonzeros(jac, K, [t.arg], K * jac.n_instructions() >= THREADED_WORK))
+    for J, row, col in rest:
+        pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
+        M = sp.csc_matrix((np.ones(pos.size), (pos, np.arange(pos.size))), shape=(keys.size, pos.size))
+        values += ca.mtimes(ca.DM(M), ca.vec(J.nz[:]))
+    return ca.Function("jac_g", [z], [nlp.g, ca.MX(sparsity, values)], ["z"], ["g", "jac_g"])
+
+
+def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
+    """The path constraints at every set of control points, ``w = [x, u, p, t]`` per point
+    (``point_sets`` as in :func:`.hessian.path_terms`)."""
+    from .hessian import affine_index, parameter_block, time_block
+
+    nx, nw = ocp.nx, ocp.nx + ocp.nu
+    wp = ca.SX.sym("w", nw + ocp.np + 1)
+    xs, us, ps, tt = ca.vertsplit(wp, [0, nx, nw, nw + ocp.np, nw + ocp.np + 1])
+    fn = ca.Function("path_constraints", [wp], [ocp.c(xs, us, ps, tt)])
+    block = C["path"]
+    all_rows = block_rows(block, block.shape[1])
+    terms, start = [], 0
+    for x_block, u_block, tau, X, U in point_sets:
+        tau = np.asarray(tau)
+        K = tau.size
+        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
+                                    time_block(V, ocp.t_scale, 1 - tau, tau)])
+        T = t0 + (tf - t0) * ca.DM(tau).T
+        terms.append(RowTerm(fn, all_rows[start:start + K], block.scale[:, 0], index, coef,
+                             ca.vertcat(X, U, ca.repmat(P, 1, K), T)))
+        start += K
+    return terms
