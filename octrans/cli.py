@@ -55,10 +55,14 @@ def cmd_solve(args) -> int:
     print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
     if args.tolerance is not None:
         mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
+    compile_mode = {"auto": "auto", "on": True, "off": False, None: None}[args.compile]
     sol = api.solve(problem, transcription=args.transcription, solver=args.solver,
-                    solver_options=dict(args.option or []), verbose=not args.quiet, **mesh)
+                    solver_options=dict(args.option or []), verbose=not args.quiet, compile=compile_mode, **mesh)
     sys.stdout.flush()
     print()
+    if sol.stats.get("kernels_compiled") or sol.stats.get("kernels_from_cache"):
+        print(f"kernels        {sol.stats['kernels_compiled']} compiled in {sol.stats['kernel_compile_time']:.1f} s, "
+              f"{sol.stats['kernels_from_cache']} from the cache, {sol.stats['kernels_interpreted']} interpreted")
     if sol.mesh_history:
         print(mesh_table(sol))
         print()
@@ -154,6 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=None,
                    help="refine the mesh until the relative error estimate is below this (e.g. 1e-6)")
     p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes a refinement may solve")
+    p.add_argument("--compile", choices=("auto", "on", "off"), default=None,
+                   help="compile the derivative kernels to machine code (default: OCTRANS_COMPILE, else auto)")
     p.add_argument("--plot", action="store_true",
                    help="with --tolerance: a figure of mesh density and error estimate per mesh")
     p.set_defaults(func=cmd_solve)

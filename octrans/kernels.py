@@ -14,7 +14,7 @@ concurrent processes never load a half-written object.
 Whether kernels are compiled is set per call (``oc.solve(..., compile=)``) or by the
 environment variable ``OCTRANS_COMPILE``: ``"auto"`` (the default) compiles the kernels whose
 work per evaluation pays for it when a C compiler is found and says once, with a warning, when
-none is; ``True`` compiles every kernel and is an error without a compiler; ``False`` never
+none is; ``True`` compiles every kernel that computes anything and is an error without a compiler; ``False`` never
 compiles.  The cache lives in ``OCTRANS_CACHE_DIR``, else ``$XDG_CACHE_HOME/octrans/kernels``,
 else ``~/.cache/octrans/kernels``; ``OCTRANS_CC`` names the compiler (else ``cc``, ``gcc``,
 ``clang``).
@@ -136,7 +136,8 @@ def kernel(fn: ca.Function, instances: int) -> ca.Function:
     """``fn`` compiled to machine code when the current mode says so (else ``fn`` itself),
     for a kernel evaluated ``instances`` times per call."""
     log = _current.get() or KernelLog(mode=resolve_mode(None))
-    if log.mode == "off" or (log.mode == "auto" and fn.n_instructions() * instances < AUTO_MIN_WORK):
+    work = fn.n_instructions() * instances
+    if log.mode == "off" or work == 0 or (log.mode == "auto" and work < AUTO_MIN_WORK):
         log.interpreted += 1
         return fn
     cc = find_compiler()

@@ -157,8 +157,16 @@ class NLPFunctions:
     @cached_property
     def jac_g_dependence(self) -> ca.Sparsity:
         """Which variables each nonzero of the constraint Jacobian (CCS order) depends on: its
-        rows are the nonzeros, its columns the variables (zero rows: constant entries)."""
-        return ca.jacobian_sparsity(ca.jacobian(self._g, self._z).nz[:], self._z)
+        rows are the nonzeros, its columns the variables (zero rows: constant entries).
+
+        Read off CasADi's own Jacobian of ``g``: a structure-aware ``jac_g`` may call compiled
+        kernels, whose dependencies CasADi cannot see, and has the same pattern (tested).
+        """
+        symbolic = ca.jacobian(self._g, self._z)
+        if symbolic.sparsity() != self.jac_g_sparsity:
+            raise RuntimeError("the structure-aware jac_g has another pattern than CasADi's Jacobian of g; "
+                               "its nonzeros cannot be matched to their dependencies (an octrans bug: please report)")
+        return ca.jacobian_sparsity(ca.vec(symbolic.nz[:]), self._z)
 
     @cached_property
     def hess_f_sparsity(self) -> ca.Sparsity:

@@ -1,0 +1,160 @@
+"""Structure-aware derivatives and compiled kernels (octrans.kernels).
+
+The structured Jacobian and Hessian are checked against CasADi differentiating the assembled
+NLP (pattern identical, values to rounding); compiled kernels against the interpreted ones; the
+cache by what a second build reports; the fallbacks by the notice and errors they give.
+"""
+import os
+import subprocess
+import sys
+import textwrap
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import octrans as oc
+from octrans import kernels
+from octrans.api import _transcription
+
+CASES = [
+    ("brachistochrone", "trapezoidal", {"nodes": 30}),            # free final time
+    ("brachistochrone", "hermite-simpson", {"nodes": 30}),
+    ("orbit-raising", "hermite-simpson-separated", {"nodes": 25}),  # midpoint variables, path constraint
+    ("shared-capacity", "hermite-simpson", {"nodes": 25}),        # path constraints, 4 controls
+    ("oscillator-launch", "hermite-simpson", {"nodes": 25}),      # parameters
+    ("rocket-car", "trapezoidal", {"nodes": 25}),
+    ("hypersensitive", "lgr", {"segments": 4, "degree": 6}),       # Hessian only: PS Jacobian is CasADi's
+]
+
+
+def _nlp(name, scheme, mesh, compile=False):
+    with kernels.compilation(compile):
+        return _transcription(scheme, mesh).transcribe(oc.problem(name).compile())
+
+
+def _point(nlp, seed=0):
+    rng = np.random.default_rng(seed)
+    return nlp.z0 + 0.05 * rng.standard_normal(nlp.n), rng.standard_normal(nlp.m)
+
+
+@pytest.mark.parametrize("name, scheme, mesh", [c for c in CASES if c[1] != "lgr"])
+def test_structured_jacobian_equals_casadis(name, scheme, mesh):
+    nlp = _nlp(name, scheme, mesh)
+    assert nlp.jac_g is not None
+    z, _ = _point(nlp)
+    exact = ca.jacobian(nlp.g, nlp.z)
+    assert nlp.jac_g.sparsity_out(1) == exact.sparsity()
+    ref = ca.Function("ref", [nlp.z], [exact])(z).sparse()
+    ours = nlp.jac_g(z)[1].sparse()
+    assert abs(ours - ref).max() <= 1e-13 * max(1.0, abs(ref).max())
+    assert np.allclose(np.asarray(nlp.jac_g(z)[0]).ravel(), np.asarray(ca.Function("g", [nlp.z], [nlp.g])(z)).ravel(),
+                       rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("name, scheme, mesh", CASES)
+def test_structured_hessian_has_casadis_exact_pattern(name, scheme, mesh):
+    """Only the structural nonzeros of each local Hessian reach the NLP's pattern (a dense local
+    block once made orbit raising's pattern 4387 entries instead of 413)."""
+    nlp = _nlp(name, scheme, mesh)
+    assert nlp.hess_lag is not None
+    z, lam_g = _point(nlp)
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", nlp.m)
+    exact = ca.triu(ca.hessian(lf * nlp.f + ca.dot(lg, nlp.g), nlp.z)[0])
+    assert nlp.hess_lag.sparsity_out(0) == exact.sparsity()
+    ref = ca.Function("ref", [nlp.z, lf, lg], [exact])(z, 0.7, lam_g).sparse()
+    ours = nlp.hess_lag(z, 0.7, lam_g).sparse()
+    assert abs(ours - ref).max() <= 1e-11 * max(1.0, abs(ref).max())
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv(kernels.CACHE_ENV, str(tmp_path / "kernels"))
+    return tmp_path / "kernels"
+
+
+needs_compiler = pytest.mark.skipif(kernels.find_compiler() is None, reason="no C compiler")
+
+
+@needs_compiler
+def test_compiled_kernels_agree_with_interpreted_and_are_cached(cache):
+    interpreted = _nlp("orbit-raising", "hermite-simpson", {"nodes": 40})
+    with kernels.compilation(True) as first:
+        compiled = _transcription("hermite-simpson", {"nodes": 40}).transcribe(oc.problem("orbit-raising").compile())
+    assert first.compiled >= 3 and first.from_cache == 0 and first.compile_time > 0
+    assert len(list(cache.glob("*.so"))) == first.compiled
+    z, lam_g = _point(interpreted)
+    for a, b in ((interpreted.jac_g(z)[1], compiled.jac_g(z)[1]),
+                 (interpreted.hess_lag(z, 1.0, lam_g), compiled.hess_lag(z, 1.0, lam_g))):
+        a, b = a.sparse(), b.sparse()
+        assert abs(a - b).max() <= 1e-13 * max(1.0, abs(a).max())
+    # another mesh of the same problem: the same kernels, nothing compiled
+    with kernels.compilation(True) as second:
+        _transcription("hermite-simpson", {"nodes": 71}).transcribe(oc.problem("orbit-raising").compile())
+    assert second.compiled == 0 and second.from_cache == first.compiled and second.compile_time == 0
+
+
+@needs_compiler
+def test_concurrent_processes_share_one_cache(cache):
+    """Two processes compiling the same kernels into one folder at once both get working objects."""
+    script = textwrap.dedent("""
+        import octrans as oc
+        sol = oc.solve(oc.problem("orbit-raising"), "hermite-simpson", nodes=40, compile=True)
+        print(sol.status.value, round(sol.objective, 6), sol.stats["kernels_compiled"] + sol.stats["kernels_from_cache"])
+    """)
+    env = {**os.environ, kernels.CACHE_ENV: str(cache)}
+    procs = [subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env) for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1][-500:] for o in outs]
+    lines = [o[0].split() for o in outs]
+    assert lines[0] == lines[1] and lines[0][0] == "optimal"
+    assert not list(cache.glob("*.c")) and not [p for p in cache.iterdir() if p.suffix != ".so"]
+
+
+@needs_compiler
+def test_solution_reports_its_kernels_and_matches_the_interpreted_one(cache):
+    p = oc.problem("orbit-raising")
+    a = oc.solve(p, "hermite-simpson", nodes=40, compile=True)
+    b = oc.solve(p, "hermite-simpson", nodes=40, compile=False)
+    assert a.stats["kernels_compiled"] >= 3 and a.stats["kernels_interpreted"] == 0
+    assert b.stats["kernels_compiled"] == 0 and b.stats["kernels_from_cache"] == 0
+    assert b.stats["kernels_interpreted"] >= 3
+    assert a.objective == pytest.approx(b.objective, rel=1e-10)
+    assert a.stats["iterations"] == b.stats["iterations"]
+
+
+def test_without_a_compiler_auto_says_so_once_and_runs_interpreted(cache, monkeypatch):
+    monkeypatch.setenv(kernels.COMPILER_ENV, "no-such-cc-octrans")
+    monkeypatch.setattr(kernels, "AUTO_MIN_WORK", 0)
+    monkeypatch.setattr(kernels, "_warned_no_compiler", False)
+    with pytest.warns(RuntimeWarning, match="no C compiler found"):
+        nlp = _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile="auto")
+    z, _ = _point(nlp)
+    assert np.all(np.isfinite(nlp.jac_g(z)[1].nonzeros()))
+    with kernels.compilation("auto") as log:             # the notice is given once per process
+        _transcription("hermite-simpson", {"nodes": 20}).transcribe(oc.problem("orbit-raising").compile())
+    assert log.compiled == 0 and log.interpreted >= 3 and log.notes
+    with pytest.raises(kernels.CompilerNotFound, match="compile=True needs a C compiler"):
+        _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile=True)
+
+
+def test_compile_setting_is_validated(monkeypatch):
+    p = oc.problem("brachistochrone")
+    with pytest.raises(oc.DefinitionError, match="compile must be 'auto', True or False, got 'fast'"):
+        oc.solve(p, compile="fast")
+    with pytest.raises(oc.DefinitionError, match="compile must be"):
+        oc.solve(p, compile=1.5)
+    monkeypatch.setenv(kernels.MODE_ENV, "sometimes")
+    with pytest.raises(oc.DefinitionError, match="OCTRANS_COMPILE='sometimes' is not understood"):
+        oc.solve(p)
+    monkeypatch.setenv(kernels.MODE_ENV, "0")
+    sol = oc.solve(p, nodes=20)
+    assert sol.stats["kernels_compiled"] == 0 and sol.stats["kernels_from_cache"] == 0
+
+
+def test_small_kernels_stay_interpreted_under_auto():
+    """Under 'auto' the brachistochrone's kernels (about 1e4 instructions per call) are not worth
+    a compilation."""
+    sol = oc.solve(oc.problem("brachistochrone"), "hermite-simpson", nodes=50, compile="auto")
+    assert sol.stats["kernels_compiled"] == sol.stats["kernels_from_cache"] == 0
