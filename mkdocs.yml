@@ -17,6 +17,7 @@ nav:
       - LG: transcriptions/lg.md
   - Mesh refinement: refinement.md
   - Solvers: solvers.md
+  - Speed: performance.md
   - The electrodynamic tether: tether.md
   - Pseudospectral schemes: pseudospectral.md
   - Method comparison: comparison.md
