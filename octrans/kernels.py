@@ -63,6 +63,10 @@ class CompilerNotFound(OctransError, RuntimeError):
     """``compile=True`` was asked for but no C compiler was found."""
 
 
+class CompileError(OctransError, RuntimeError):
+    """The C compiler failed on a kernel (under ``"auto"`` the kernel then runs interpreted)."""
+
+
 @dataclass
 class KernelLog:
     """What one transcription did with its kernels (reported in ``sol.stats``)."""
@@ -81,7 +85,7 @@ class KernelLog:
 
 _current: contextvars.ContextVar[KernelLog | None] = contextvars.ContextVar("octrans_kernels", default=None)
 _loaded: dict[Path, ca.Function] = {}
-_warned_no_compiler = False
+_warned: set[str] = set()
 
 
 def resolve_mode(compile) -> str:
@@ -145,20 +149,26 @@ def kernel(fn: ca.Function, instances: int) -> ca.Function:
         if log.mode == "on":
             raise CompilerNotFound("compile=True needs a C compiler: none of cc, gcc, clang is on the path "
                                    f"(or set {COMPILER_ENV}); use compile='auto' or False to run interpreted")
-        _say_no_compiler(log)
+        _notice(log, f"octrans: no C compiler found (cc, gcc, clang, or {COMPILER_ENV}); derivative kernels run "
+                     f"interpreted by CasADi, several times slower on large meshes; {MODE_ENV}=0 silences this")
         log.interpreted += 1
         return fn
-    return _load_or_build(fn, cc, log)
+    try:
+        return _load_or_build(fn, cc, log)
+    except CompileError as exc:
+        if log.mode == "on":
+            raise
+        _notice(log, f"{exc}; running it interpreted")
+        log.interpreted += 1
+        return fn
 
 
-def _say_no_compiler(log: KernelLog) -> None:
-    global _warned_no_compiler
-    note = (f"octrans: no C compiler found (cc, gcc, clang, or {COMPILER_ENV}); derivative kernels run "
-            f"interpreted by CasADi, several times slower on large meshes; {MODE_ENV}=0 silences this")
+def _notice(log: KernelLog, note: str) -> None:
+    """Record ``note`` in the log and warn with it once per process."""
     log.notes.append(note)
-    if not _warned_no_compiler:
-        _warned_no_compiler = True
-        warnings.warn(note, RuntimeWarning, stacklevel=3)
+    if note not in _warned:
+        _warned.add(note)
+        warnings.warn(note, RuntimeWarning, stacklevel=4)
 
 
 def _load_or_build(fn: ca.Function, cc: str, log: KernelLog) -> ca.Function:
@@ -194,7 +204,7 @@ def _build(code: str, target: Path, cc: str, flags: tuple[str, ...]) -> None:
             fh.write(code)
         done = subprocess.run([cc, *flags, "-o", obj, source], capture_output=True, text=True)
         if done.returncode != 0:
-            raise OctransError(f"compiling the kernel {target.stem} with {cc} failed "
+            raise CompileError(f"compiling the kernel {target.stem} with {cc} failed "
                                f"(exit {done.returncode}): {done.stderr.strip()[-400:]}; "
                                f"set {MODE_ENV}=0 to run interpreted")
         os.replace(obj, target)

@@ -127,7 +127,7 @@ def test_solution_reports_its_kernels_and_matches_the_interpreted_one(cache):
 def test_without_a_compiler_auto_says_so_once_and_runs_interpreted(cache, monkeypatch):
     monkeypatch.setenv(kernels.COMPILER_ENV, "no-such-cc-octrans")
     monkeypatch.setattr(kernels, "AUTO_MIN_WORK", 0)
-    monkeypatch.setattr(kernels, "_warned_no_compiler", False)
+    monkeypatch.setattr(kernels, "_warned", set())
     with pytest.warns(RuntimeWarning, match="no C compiler found"):
         nlp = _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile="auto")
     z, _ = _point(nlp)
@@ -158,3 +158,19 @@ def test_small_kernels_stay_interpreted_under_auto():
     a compilation."""
     sol = oc.solve(oc.problem("brachistochrone"), "hermite-simpson", nodes=50, compile="auto")
     assert sol.stats["kernels_compiled"] == sol.stats["kernels_from_cache"] == 0
+
+
+@needs_compiler
+def test_a_failing_compiler_falls_back_under_auto_and_raises_when_forced(cache, monkeypatch, tmp_path):
+    broken = tmp_path / "broken-cc"
+    broken.write_text("#!/bin/sh\necho 'broken-cc: internal error' >&2\nexit 3\n")
+    broken.chmod(0o755)
+    monkeypatch.setenv(kernels.COMPILER_ENV, str(broken))
+    monkeypatch.setattr(kernels, "_warned", set())
+    monkeypatch.setattr(kernels, "AUTO_MIN_WORK", 0)
+    with pytest.warns(RuntimeWarning, match="failed \\(exit 3\\): broken-cc: internal error"):
+        nlp = _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile="auto")
+    assert nlp.jac_g is not None
+    with pytest.raises(kernels.CompileError, match="exit 3"):
+        _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile=True)
+    assert not list(cache.glob("*"))
