@@ -23,6 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..kernels import kernel
+from ..sparse import scipy_to_casadi, unique_integers
 
 
 @dataclass
@@ -72,30 +73,36 @@ def mapped_nonzeros(fn: ca.Function, instances: int, args: list, heavy: bool) ->
 THREADED_WORK = 100_000
 
 
+def _entries(t: Term):
+    """``(row, col, coef, source)`` of every contribution to ``triu(H)`` of a term: the pairs
+    of affine entries ``(i, r), (j, s)`` that some instance uses, over the local Hessian's
+    structural nonzeros ``(i, j)``; ``source`` indexes the mapped kernel's nonzeros."""
+    K = t.index.shape[0]
+    local = nonzero_positions(t.hess.sparsity_out(0))
+    used = np.argwhere(np.any(t.coef != 0, axis=0))          # (slots, 2): (i, r) in use
+    ia, ib = np.meshgrid(np.arange(len(used)), np.arange(len(used)), indexing="ij")
+    at = local[used[ia, 0], used[ib, 0]]
+    ia, ib, at = ia[at >= 0], ib[at >= 0], at[at >= 0]     # pairs on the local pattern
+    (i, r), (j, s) = used[ia].T, used[ib].T
+    a, b = t.index[:, i, r], t.index[:, j, s]                 # (K, pairs)
+    c = t.coef[:, i, r] * t.coef[:, j, s]
+    src = np.arange(K)[:, None] * t.hess.nnz_out(0) + at[None, :]
+    keep = (c != 0) & (a <= b)
+    return a[keep], b[keep], c[keep], src[keep]
+
+
 def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
     """The sparsity of ``triu(H)`` and an MX column of its nonzeros (CasADi's CCS order)."""
     rows_all, cols_all, maps = [], [], []
     for t in terms:
-        K, dim, _ = t.index.shape
-        local = nonzero_positions(t.hess.sparsity_out(0))
-        nnz = t.hess.nnz_out(0)
-        # all (k, i, j, r, s) combinations of the affine maps
-        ii, jj = np.meshgrid(np.arange(dim), np.arange(dim), indexing="ij")
-        a = t.index[:, ii, :, None]            # (K, dim, dim, R, 1)
-        b = t.index[:, jj, None, :]            # (K, dim, dim, 1, R)
-        ca_ = t.coef[:, ii, :, None] * t.coef[:, jj, None, :]
-        a, b = np.broadcast_arrays(a, b)
-        ca_ = np.broadcast_to(ca_, a.shape)
-        at = local[ii, jj][None, :, :, None, None]
-        src = np.broadcast_to(np.arange(K)[:, None, None, None, None] * nnz + at, a.shape)
-        keep = (ca_ != 0) & (a <= b) & (at >= 0)
-        maps.append((a[keep], b[keep], ca_[keep], src[keep], K * nnz))
-        rows_all.append(a[keep])
-        cols_all.append(b[keep])
+        a, b, c, src = _entries(t)
+        maps.append((a, b, c, src, t.index.shape[0] * t.hess.nnz_out(0)))
+        rows_all.append(a)
+        cols_all.append(b)
     rows = np.concatenate(rows_all) if rows_all else np.zeros(0, int)
     cols = np.concatenate(cols_all) if cols_all else np.zeros(0, int)
     # global triu pattern in CCS order (column-major): key = col * nz + row
-    keys = np.unique(cols.astype(np.int64) * nz + rows)
+    keys = unique_integers(cols.astype(np.int64) * nz + rows)
     pattern_cols, pattern_rows = keys // nz, keys % nz
     colind = np.searchsorted(pattern_cols, np.arange(nz + 1))
     sparsity = ca.Sparsity(nz, nz, colind.tolist(), pattern_rows.tolist())
@@ -104,7 +111,7 @@ def assemble(terms: list[Term], nz: int) -> tuple[ca.Sparsity, ca.MX]:
         pos = np.searchsorted(keys, b.astype(np.int64) * nz + a)
         M = sp.csc_matrix((c, (pos, src)), shape=(keys.size, nsrc))
         K, dim = t.index.shape[:2]
-        total += ca.mtimes(ca.DM(M), mapped_nonzeros(t.hess, K, t.args, K * dim * dim >= THREADED_WORK))
+        total += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(t.hess, K, t.args, K * dim * dim >= THREADED_WORK))
     return sparsity, total
 
 

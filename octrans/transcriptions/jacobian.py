@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from ..sparse import scipy_to_casadi, unique_integers
 from .hessian import mapped_nonzeros, nonzero_positions
 
 
@@ -96,7 +97,7 @@ def assemble(terms: list[RowTerm], nlp) -> ca.Function:
         rest.append((J, block.start + np.asarray(rr, int), np.asarray(cc, int)))
     rows = np.concatenate([p[0] for p in parts] + [r for _, r, _ in rest] + [np.zeros(0, int)]).astype(np.int64)
     cols = np.concatenate([p[1] for p in parts] + [c for _, _, c in rest] + [np.zeros(0, int)]).astype(np.int64)
-    keys = np.unique(cols * m + rows)                       # CCS order: column-major
+    keys = unique_integers(cols * m + rows)                       # CCS order: column-major
     colind = np.searchsorted(keys // m, np.arange(n + 1))
     sparsity = ca.Sparsity(m, n, colind.tolist(), (keys % m).tolist())
     values = ca.MX.zeros(keys.size, 1)
@@ -104,11 +105,11 @@ def assemble(terms: list[RowTerm], nlp) -> ca.Function:
         K = t.index.shape[0]
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((coef, (pos, src)), shape=(keys.size, nsrc))
-        values += ca.mtimes(ca.DM(M), mapped_nonzeros(jac, K, [t.arg], K * jac.n_instructions() >= THREADED_WORK))
+        values += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(jac, K, [t.arg], K * jac.n_instructions() >= THREADED_WORK))
     for J, row, col in rest:
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((np.ones(pos.size), (pos, np.arange(pos.size))), shape=(keys.size, pos.size))
-        values += ca.mtimes(ca.DM(M), ca.vec(J.nz[:]))
+        values += ca.mtimes(scipy_to_casadi(M), ca.vec(J.nz[:]))
     return ca.Function("jac_g", [z], [nlp.g, ca.MX(sparsity, values)], ["z"], ["g", "jac_g"])
 
 
