@@ -247,9 +247,20 @@ def _add_arguments(p) -> None:
                         "--nodes solution or, with --refine, from the finest uniform one, and print the refined "
                         "Δa beside the paper's and the start's")
     p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes each --tolerance refinement may solve")
+    p.add_argument("--final-time", type=float, default=None,
+                   help="the four cases over this horizon instead (e.g. 1000: about 160 orbits), at the paper's node "
+                        "density, twice it when librating, unless --nodes is given; writes its own table and figures")
 
 
 def _run(args) -> int:
+    if args.final_time is not None and args.final_time != 100.0:
+        from .long_transfer import long_transfer
+
+        if args.final_time <= 0 or args.refine or args.tolerance:
+            raise oc.DefinitionError("--final-time must be positive and is not combined with --refine or --tolerance")
+        nodes = args.nodes if args.nodes != 400 else None
+        return long_transfer(args.out, args.final_time, nodes=nodes, solver=args.solver,
+                             solver_options=dict(args.option or []), verbose=not args.quiet)
     return reproduce(out=args.out, nodes=args.nodes, field_radius=args.field_radius, refine=args.refine,
                      solver=args.solver, solver_options=dict(args.option or []), verbose=not args.quiet,
                      tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
