@@ -109,3 +109,30 @@ def test_sqp_warm_re_solve_after_a_bound_change(current, optimum):
     assert warm.kkt_residuals().max < 1e-9
     assert warm.stats["primal_face_steps"] >= 1  # what gets it past the near-vertex where it crawled
     assert "fallback" not in warm.stats
+
+
+def test_long_transfer_case_is_checked_like_the_paper_cases():
+    """Rigid boost over 300 rad (about 48 orbits) at the paper's node density: optimal, a(tf)
+    maximised (lambda_a(tf) = -1), verified by propagation, and raising a at nearly the rate
+    per orbit of the 100-rad case (measured: 13.9 against 14.2 km per orbit at tau_f = 200)."""
+    from octrans_tether.long_transfer import default_nodes, long_case
+
+    assert default_nodes(1000, False) == 4000 and default_nodes(1000, True) == 8000
+    row = long_case("boost", False, 300.0, default_nodes(300.0, False))
+    assert row["status"] == "optimal" and row["verified"]
+    assert row["costate_a_tf"] == pytest.approx(-1.0, abs=1e-6)
+    assert row["per_orbit_km"] == pytest.approx(row["per_orbit_100rad_km"], rel=0.1)
+    assert row["switches"] > 2 * 62     # 62 sign changes of the current over 100 rad at 400 nodes
+
+
+def test_reproduce_final_time_command(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "octrans", "reproduce", "--final-time", "30", "--nodes", "120",
+                        "--out", str(tmp_path), "--quiet"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "| case (τ_f = 30) |" in r.stdout and r.stdout.count("| ok |") == 4
+    for name in ("table.md", "table.csv", "long-boost-tf30.png", "long-deboost-tf30.png",
+                 "tether-deboost-librating-tf30.npz"):
+        assert (tmp_path / name).exists(), name
+    bad = subprocess.run([sys.executable, "-m", "octrans", "reproduce", "--final-time", "-5"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode != 0 and "--final-time must be positive" in bad.stderr
