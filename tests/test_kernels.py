@@ -24,7 +24,10 @@ CASES = [
     ("shared-capacity", "hermite-simpson", {"nodes": 25}),        # path constraints, 4 controls
     ("oscillator-launch", "hermite-simpson", {"nodes": 25}),      # parameters
     ("rocket-car", "trapezoidal", {"nodes": 25}),
-    ("hypersensitive", "lgr", {"segments": 4, "degree": 6}),       # Hessian only: PS Jacobian is CasADi's
+    ("hypersensitive", "lgr", {"segments": 4, "degree": 6}),
+    ("brachistochrone", "lgl", {"segments": 3, "degree": 5}),      # free final time
+    ("shared-capacity", "lg", {"segments": 3, "degree": 5}),       # LG's quadrature rows, path constraints
+    ("orbit-raising", "lgr", {"segments": 3, "degree": 6}),
 ]
 
 
@@ -38,7 +41,7 @@ def _point(nlp, seed=0):
     return nlp.z0 + 0.05 * rng.standard_normal(nlp.n), rng.standard_normal(nlp.m)
 
 
-@pytest.mark.parametrize("name, scheme, mesh", [c for c in CASES if c[1] != "lgr"])
+@pytest.mark.parametrize("name, scheme, mesh", CASES)
 def test_structured_jacobian_equals_casadis(name, scheme, mesh):
     nlp = _nlp(name, scheme, mesh)
     assert nlp.jac_g is not None

@@ -23,27 +23,36 @@ from .hessian import mapped_nonzeros, nonzero_positions
 
 @dataclass
 class RowTerm:
-    """``instances`` copies of constraint rows ``g[rows[k]] = fn(w_k) / scale``.
+    """``instances`` copies of a small function ``fn(w_k, *params_k)`` whose outputs enter rows
+    of ``g`` linearly: output ``i`` of instance ``k`` adds ``weight[k, i, s] * fn_i`` to row
+    ``rows[k, i, s]`` for each ``s`` (weight 0 pads).
 
-    ``index``/``coef`` as in :class:`.hessian.Term` (``(instances, dim, R)``); ``rows``
-    ``(instances, m)``: the position in ``g`` of each output; ``scale`` ``(m,)``: the rows' scale;
-    ``arg``: the MX local arguments, ``dim x instances``.
+    ``index``/``coef`` as in :class:`.hessian.Term` (``(instances, dim, R)``); ``args``: the MX
+    values of ``fn``'s inputs, each ``size x instances`` (``w`` first; the others, such as a
+    point's normalised time, are not differentiated).
     """
 
     fn: ca.Function
-    rows: np.ndarray
-    scale: np.ndarray
+    rows: np.ndarray       # (instances, m, S) int
+    weight: np.ndarray     # (instances, m, S) float
     index: np.ndarray
     coef: np.ndarray
-    arg: ca.MX
+    args: list
+
+    @classmethod
+    def one_to_one(cls, fn, rows: np.ndarray, scale: np.ndarray, index, coef, args) -> "RowTerm":
+        """Output ``i`` of instance ``k`` is row ``rows[k, i]`` itself, divided by ``scale[i]``."""
+        weight = np.broadcast_to(1.0 / np.asarray(scale, float), rows.shape)
+        return cls(fn, rows[:, :, None], weight[:, :, None].copy(), index, coef, args)
 
 
 def local_jacobian(fn: ca.Function) -> ca.Function:
-    """The Jacobian of ``fn``'s first output with respect to its only input (structurally sparse)."""
-    w = ca.SX.sym("w", fn.sparsity_in(0))
-    out = fn(w)
+    """The Jacobian of ``fn``'s first output with respect to its first input (structurally
+    sparse), with ``fn``'s other inputs as inputs."""
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    out = fn(*ins)
     out = out[0] if isinstance(out, (list, tuple)) else out
-    return ca.Function(fn.name() + "_jac", [w], [ca.jacobian(out, w)])
+    return ca.Function(fn.name() + "_jac", ins, [ca.jacobian(out, ins[0])])
 
 
 def block_rows(block, instances: int) -> np.ndarray:
@@ -57,18 +66,16 @@ def _entries(t: RowTerm, jac: ca.Function):
     """``(row, col, coef, source)`` of every structurally nonzero contribution of a term
     (``jac``: its local Jacobian); ``source`` indexes the mapped kernel's nonzeros."""
     K, dim, R = t.index.shape
-    m = t.rows.shape[1]
     local = nonzero_positions(jac.sparsity_out(0))
-    nnz = jac.nnz_out(0)
-    i, j, r = np.meshgrid(np.arange(m), np.arange(dim), np.arange(R), indexing="ij")
-    row = np.broadcast_to(t.rows[:, :, None, None], (K, m, dim, R))
-    col = t.index[:, None, :, :]
-    coef = t.coef[:, None, :, :] / np.asarray(t.scale, float)[None, :, None, None]
-    at = local[i, j][None]
-    src = np.arange(K)[:, None, None, None] * nnz + at
-    row, col, coef, src, at = np.broadcast_arrays(row, col, coef, src, at)
-    keep = (coef != 0) & (at >= 0)
-    return row[keep], col[keep], coef[keep], src[keep], K * nnz
+    i, j = np.nonzero(local >= 0)                           # the local pattern: output i, argument j
+    at = local[i, j]
+    row = t.rows[:, i, :, None]                              # (K, pairs, S, 1)
+    col = t.index[:, j, None, :]                             # (K, pairs, 1, R)
+    coef = t.weight[:, i, :, None] * t.coef[:, j, None, :]
+    src = np.arange(K)[:, None, None, None] * jac.nnz_out(0) + at[None, :, None, None]
+    row, col, coef, src = np.broadcast_arrays(row, col, coef, src)
+    keep = coef != 0
+    return row[keep], col[keep], coef[keep], src[keep], K * jac.nnz_out(0)
 
 
 #: instructions per Jacobian call above which two threads evaluate it (the librating tether's
@@ -76,15 +83,19 @@ def _entries(t: RowTerm, jac: ca.Function):
 THREADED_WORK = 2_000_000
 
 
-def assemble(terms: list[RowTerm], nlp) -> ca.Function:
+def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] = ()) -> ca.Function:
     """``jac_g: z -> (g, dg/dz)`` of ``nlp`` from the terms, with CasADi's Jacobian of each
     constraint block they leave (end values, events: a few rows, differentiated block by block
-    so that no sweep runs through the mesh's kernels)."""
+    so that no sweep runs through the mesh's kernels).
+
+    ``linear``: ``(rows, expr)`` parts of covered rows that the terms leave out, linear in
+    ``z`` (a pseudospectral differentiation matrix times the states), differentiated by CasADi.
+    """
     z, C = nlp.z, nlp.constraints
     n, m = nlp.n, nlp.m
     covered = np.zeros(m, bool)
     for t in terms:
-        covered[t.rows.ravel()] = True
+        covered[t.rows[t.weight != 0]] = True
     jacobians = [local_jacobian(t.fn) for t in terms]
     parts = [_entries(t, jac) for t, jac in zip(terms, jacobians)]
     rest = []                                        # (jacobian, its rows in g, its columns)
@@ -95,6 +106,10 @@ def assemble(terms: list[RowTerm], nlp) -> ca.Function:
         J = ca.jacobian(expr, z)
         rr, cc = J.sparsity().get_triplet()
         rest.append((J, block.start + np.asarray(rr, int), np.asarray(cc, int)))
+    for rows_of, expr in linear:
+        J = ca.jacobian(expr, z)
+        rr, cc = J.sparsity().get_triplet()
+        rest.append((J, np.asarray(rows_of)[np.asarray(rr, int)], np.asarray(cc, int)))
     rows = np.concatenate([p[0] for p in parts] + [r for _, r, _ in rest] + [np.zeros(0, int)]).astype(np.int64)
     cols = np.concatenate([p[1] for p in parts] + [c for _, _, c in rest] + [np.zeros(0, int)]).astype(np.int64)
     keys = unique_integers(cols * m + rows)                       # CCS order: column-major
@@ -105,7 +120,7 @@ def assemble(terms: list[RowTerm], nlp) -> ca.Function:
         K = t.index.shape[0]
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((coef, (pos, src)), shape=(keys.size, nsrc))
-        values += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(jac, K, [t.arg], K * jac.n_instructions() >= THREADED_WORK))
+        values += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(jac, K, t.args, K * jac.n_instructions() >= THREADED_WORK))
     for J, row, col in rest:
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((np.ones(pos.size), (pos, np.arange(pos.size))), shape=(keys.size, pos.size))
@@ -131,7 +146,7 @@ def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
         index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
                                     time_block(V, ocp.t_scale, 1 - tau, tau)])
         T = t0 + (tf - t0) * ca.DM(tau).T
-        terms.append(RowTerm(fn, all_rows[start:start + K], block.scale[:, 0], index, coef,
-                             ca.vertcat(X, U, ca.repmat(P, 1, K), T)))
+        terms.append(RowTerm.one_to_one(fn, all_rows[start:start + K], block.scale[:, 0], index, coef,
+                                        [ca.vertcat(X, U, ca.repmat(P, 1, K), T)]))
         start += K
     return terms

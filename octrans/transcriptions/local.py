@@ -216,8 +216,8 @@ class LocalCollocation(Transcription):
         index, coef, w_all = self._interval_arguments(ocp, V, X, U, mid, P, T, H)
         w, G, _ = self._local_interval(F, index.shape[1])
         defects = C["defects"]
-        terms = [jc.RowTerm(ca.Function("interval_defects", [w], [G]), jc.block_rows(defects, self.nodes - 1),
-                            defects.scale[:, 0], index, coef, w_all)]
+        terms = [jc.RowTerm.one_to_one(ca.Function("interval_defects", [w], [G]), jc.block_rows(defects, self.nodes - 1),
+                                       defects.scale[:, 0], index, coef, [w_all])]
         if "path" in C:
             terms += jc.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid), P, t0, tf)
         return jc.assemble(terms, nlp)

@@ -86,6 +86,7 @@ from typing import ClassVar
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import DefinitionError, DefinitionTypeError
 from ..nlp import NLP, Layout
@@ -101,6 +102,7 @@ from ..nodes import (
     legendre_gauss_radau,
 )
 from ..problem import OCP
+from ..sparse import casadi_to_scipy
 from .assembly import (
     Collocation,
     Points,
@@ -397,9 +399,11 @@ class LegendrePseudospectral(Transcription):
         Pc = ca.repmat(P, 1, Nc)
 
         Fc = ocp.f.map(Nc)(Xc, U, Pc, Tc)
-        defects = [("defects", ca.mtimes(X, self.Mx_T) - span * ca.mtimes(Fc, self.Mf_T), ocp.x_scale[:, None])]
+        linear = {"defects": ca.mtimes(X, self.Mx_T)}
+        defects = [("defects", linear["defects"] - span * ca.mtimes(Fc, self.Mf_T), ocp.x_scale[:, None])]
         if self.kind == "lg":
-            defects.append(("quadrature", ca.mtimes(X, ca.sparsify(ca.DM(self._end_minus_start())))
+            linear["quadrature"] = ca.mtimes(X, ca.sparsify(ca.DM(self._end_minus_start())))
+            defects.append(("quadrature", linear["quadrature"]
                             - span * ca.mtimes(Fc, ca.sparsify(ca.DM(self._segment_weights()))), ocp.x_scale[:, None]))
         q = span * ca.mtimes(ocp.L.map(Nc)(Xc, U, Pc, Tc), ca.DM(self.quad_weights)) if ocp.nq else ca.MX(0, 1)
         col = Collocation(defects=defects, q=q, x0=X[:, 0], xf=X[:, -1], control_points=[Points(Xc, U, Tc)])
@@ -417,8 +421,64 @@ class LegendrePseudospectral(Transcription):
         }
         nlp = assemble(ocp, V, z, col, lower, upper, self._guess(ocp, guess), info)
         nlp.hess_lag = self._structured_hessian(ocp, nlp, Xc, U, P, t0, tf)
+        nlp.jac_g = self._structured_jacobian(ocp, nlp, Xc, U, P, t0, tf, linear)
         transfer_multipliers(nlp, guess)
         return nlp
+
+    def _point_arguments(self, ocp: OCP, V: Layout, Xc, U, P, t0, tf):
+        """Every collocation point's local argument ``w = [x_i, u_i, p, t0, tf]``: its affine map
+        from ``z`` and its MX value (dim x n_colloc)."""
+        from . import hessian as hs
+
+        nx, nu, Nc = ocp.nx, ocp.nu, self.index.n_colloc
+        index, coef = hs.affine_index([
+            hs.variable_block(V["x"].start, nx, np.asarray(self.colloc_index), 0, nx, ocp.x_scale),
+            hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale),
+            hs.parameter_block(V, ocp.p_scale, Nc),
+            hs.time_block(V, ocp.t_scale, np.ones(Nc), np.zeros(Nc)),
+            hs.time_block(V, ocp.t_scale, np.zeros(Nc), np.ones(Nc)),
+        ])
+        w_all = ca.vertcat(Xc, U, ca.repmat(P, 1, Nc), ca.repmat(t0, 1, Nc), ca.repmat(tf, 1, Nc))
+        return index, coef, w_all
+
+    def _structured_jacobian(self, ocp: OCP, nlp: NLP, Xc, U, P, t0, tf, linear: dict):
+        """``jac_g`` from per-collocation-point Jacobians of ``(tf - t0) f`` spread over the
+        defect rows by the (constant) matrix ``Mf`` (and the LG quadrature rows by the segment
+        weights), CasADi's Jacobian of the linear ``X Mx'`` parts, and per-point path
+        constraint Jacobians (:mod:`.jacobian`)."""
+        from . import hessian as hs
+        from . import jacobian as jc
+
+        V, C = nlp.variables, nlp.constraints
+        nx, nu, npar, Nc = ocp.nx, ocp.nu, ocp.np, self.index.n_colloc
+        index, coef, w_all = self._point_arguments(ocp, V, Xc, U, P, t0, tf)
+        w, tau = ca.SX.sym("w", index.shape[1]), ca.SX.sym("tau")
+        xs, us, ps, t0s, tfs = ca.vertsplit(w, [0, nx, nx + nu, nx + nu + npar, nx + nu + npar + 1, nx + nu + npar + 2])
+        span = tfs - t0s
+        fn = ca.Function("point_dynamics", [w, tau], [span * ocp.f(xs, us, ps, t0s + span * tau)])
+        # output j of point i enters row (r, j) of a block with weight -A[i, r] / x_scale[j]
+        spread = [("defects", casadi_to_scipy(self.Mf_T).tocsr())]
+        if "quadrature" in C:
+            spread.append(("quadrature", sp.csr_matrix(self._segment_weights())))
+        width = sum(int(np.diff(A.indptr).max(initial=0)) for _, A in spread)
+        rows, weight = np.zeros((Nc, nx, width), int), np.zeros((Nc, nx, width))
+        filled = np.zeros(Nc, int)
+        for name, A in spread:
+            A.sort_indices()
+            i = np.repeat(np.arange(Nc), np.diff(A.indptr))         # the point of each entry
+            slot = filled[i] + np.arange(A.nnz) - A.indptr[i]       # its place in the point's spread
+            rows[i, :, slot] = C[name].start + A.indices[:, None] * nx + np.arange(nx)[None, :]
+            weight[i, :, slot] = -A.data[:, None] / ocp.x_scale[None, :]
+            filled += np.diff(A.indptr)
+        terms = [jc.RowTerm(fn, rows, weight, index, coef, [w_all, ca.DM(self.tau_colloc).T])]
+        if "path" in C:
+            terms += jc.path_terms(ocp, V, C, [(
+                hs.variable_block(V["x"].start, nx, np.asarray(self.colloc_index), 0, nx, ocp.x_scale),
+                hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale), self.tau_colloc, Xc, U)],
+                P, t0, tf)
+        lin = [(np.arange(C[name].start, C[name].stop), ca.reshape(expr / ca.DM(C[name].scale), -1, 1))
+               for name, expr in linear.items()]
+        return jc.assemble(terms, nlp, lin)
 
     def _structured_hessian(self, ocp: OCP, nlp: NLP, Xc, U, P, t0, tf):
         """``triu`` Hessian of the Lagrangian from per-collocation-point and end-point Hessians.
