@@ -89,7 +89,7 @@ def solve(
     problem: Problem,
     transcription: Any = "hermite-simpson",
     *,
-    nodes: int | None = None,
+    nodes: int | list[int] | None = None,
     segments: int | None = None,
     degree: int | None = None,
     breaks: Any = None,
@@ -116,6 +116,9 @@ def solve(
         pseudospectral ones ``segments=``, ``degree=`` and optionally ``breaks=`` (normalised
         segment boundaries, non-uniform for mesh refinement).  Without any, the scheme's
         ``default_mesh`` (local: 50 nodes; pseudospectral: 10 segments of degree 5).
+        ``nodes=[400, 1600, 6400]`` is mesh sequencing: each uniform mesh in turn, each
+        warm-started from the last, the last one's solution returned (its
+        ``stats["mesh_sequence"]`` lists each mesh's nodes, status, iterations and wall time).
     solver : str, NLPSolver class or instance
         ``"ipopt"`` or ``"sqp"``; ``solver_options`` are passed to it.
     guess : Solution, optional
@@ -144,6 +147,12 @@ def solve(
         raise DefinitionTypeError(f"solve() needs an octrans Problem, got {type(problem).__name__}")
     if guess is not None and not hasattr(guess, "interpolate"):
         raise DefinitionTypeError(f"guess= must be an octrans Solution, got {type(guess).__name__}")
+    sequence = _node_sequence(nodes, mesh)
+    if sequence:
+        return _solve_sequence(problem, transcription, sequence, solver=solver, solver_options=solver_options,
+                               guess=guess, tolerance=tolerance, max_mesh_iterations=max_mesh_iterations,
+                               max_nodes=max_nodes, raise_on_failure=raise_on_failure, verbose=verbose,
+                               compile=compile)
     mesh_args = {"nodes": nodes, "segments": segments, "degree": degree, "breaks": breaks, "mesh": mesh}
     scheme = _transcription(transcription, mesh_args)
     options = dict(solver_options or {})
@@ -163,6 +172,36 @@ def solve(
 
         sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g, compile_mode), scheme, ocp, tolerance=float(tolerance),
                      guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes, tighten=tighten)
+    if raise_on_failure and not sol.success:
+        raise SolveError(sol.status.value, sol.message)
+    return sol
+
+
+def _node_sequence(nodes, mesh) -> list[int] | None:
+    """The node counts of ``nodes=[...]`` (None for a single mesh), checked."""
+    if not isinstance(nodes, (list, tuple)):
+        return None
+    if mesh is not None:
+        raise DefinitionError("give either mesh= or a sequence nodes=[...], not both")
+    if not nodes or any(isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 2 for n in nodes):
+        raise DefinitionError(f"nodes=[...] must list integers >= 2, e.g. [400, 1600, 6400]; got {list(nodes)!r}")
+    if any(b <= a for a, b in zip(nodes, nodes[1:])):
+        raise DefinitionError(f"nodes=[...] must increase (coarse to fine), got {list(nodes)!r}")
+    return [int(n) for n in nodes]
+
+
+def _solve_sequence(problem, transcription, sequence: list[int], *, guess, raise_on_failure, **solve_args):
+    """Mesh sequencing: :func:`solve` on each node count, each warm-started from the last; stops
+    at the first mesh that fails and returns it, with the sequence in its message."""
+    records, sol = [], guess
+    for nodes in sequence:
+        sol = solve(problem, transcription, nodes=nodes, guess=sol, **solve_args)
+        records.append({"nodes": nodes, "status": sol.status.value, "iterations": sol.stats.get("iterations"),
+                        "wall_time": sol.stats.get("wall_time")})
+        if not sol.success:
+            sol.message = f"mesh sequencing {sequence} stopped at {nodes} nodes: {sol.message}"
+            break
+    sol.stats["mesh_sequence"] = records
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
     return sol

@@ -177,3 +177,18 @@ def test_a_failing_compiler_falls_back_under_auto_and_raises_when_forced(cache, 
     with pytest.raises(kernels.CompileError, match="exit 3"):
         _nlp("orbit-raising", "hermite-simpson", {"nodes": 20}, compile=True)
     assert not list(cache.glob("*"))
+
+
+def test_mesh_sequencing_warm_starts_each_mesh_from_the_last():
+    p = oc.problem("brachistochrone")
+    seq = oc.solve(p, nodes=[20, 80, 320])
+    cold = oc.solve(p, nodes=320)
+    assert seq.success and [r["nodes"] for r in seq.stats["mesh_sequence"]] == [20, 80, 320]
+    assert seq.objective == pytest.approx(cold.objective, rel=1e-8)
+    assert seq.stats["mesh_sequence"][-1]["iterations"] < cold.stats["iterations"] / 2
+    with pytest.raises(oc.DefinitionError, match="must increase"):
+        oc.solve(p, nodes=[80, 20])
+    with pytest.raises(oc.DefinitionError, match="integers >= 2"):
+        oc.solve(p, nodes=[20, 1.5])
+    with pytest.raises(oc.DefinitionError, match="takes segments, degree, breaks, not nodes="):
+        oc.solve(p, "lgr", nodes=[10, 20])
