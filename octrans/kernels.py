@@ -4,7 +4,7 @@ A transcription evaluates a few small CasADi functions (one interval's Lagrangia
 constraint Jacobian, one point's path constraints) mapped over the whole mesh.  Interpreted by
 CasADi's virtual machine they cost about 7 ns per instruction; generated as C, compiled and
 loaded back with :func:`casadi.external` about 0.6 ns (measured on the librating tether's
-Hermite--Simpson interval Hessian, 32,663 instructions, 399 intervals: 96 ms -> 7.8 ms).
+Hermite--Simpson interval Hessian, about 32,500 instructions, 399 intervals: 96 ms -> 7.8 ms).
 
 Shared objects are cached on disk, keyed by a hash of the generated code, the compiler and its
 flags, so a second solve of the same problem (another mesh, another current, another process)
@@ -13,9 +13,9 @@ concurrent processes never load a half-written object.
 
 Whether kernels are compiled is set per call (``oc.solve(..., compile=)``) or by the
 environment variable ``OCTRANS_COMPILE``: ``"auto"`` (the default) compiles the kernels whose
-work per evaluation pays for it when a C compiler is found and says once, with a warning, when
-none is; ``True`` compiles every kernel that computes anything and is an error without a compiler; ``False`` never
-compiles.  The cache lives in ``OCTRANS_CACHE_DIR``, else ``$XDG_CACHE_HOME/octrans/kernels``,
+work per evaluation pays for it when a C compiler is found, and says once, with a warning, when
+none is (or when compiling fails); ``True`` compiles every kernel that computes anything and is
+an error without a compiler; ``False`` never compiles.  The cache lives in ``OCTRANS_CACHE_DIR``, else ``$XDG_CACHE_HOME/octrans/kernels``,
 else ``~/.cache/octrans/kernels``; ``OCTRANS_CC`` names the compiler (else ``cc``, ``gcc``,
 ``clang``).
 """
@@ -46,7 +46,7 @@ COMPILER_ENV = "OCTRANS_CC"
 #: or double integrator at 50-400 nodes (1e4-1e5) solve in less time than one compilation
 AUTO_MIN_WORK = 150_000
 
-#: gcc flags by kernel size.  -O1 runs the librating tether's interval Hessian (32,663
+#: gcc flags by kernel size.  -O1 runs the librating tether's interval Hessian (about 32,500
 #: instructions) in 7.8 ms a call over 399 intervals (-O0: 19.7 ms, -O2/-O3: 7.7 ms) and compiles
 #: its 780 kB of C in 14 s (-O0: 2.4 s), once: the object is cached.  The time is register
 #: allocation over one straight-line function, superlinear in its size, so kernels above
