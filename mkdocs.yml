@@ -19,6 +19,7 @@ nav:
   - Solvers: solvers.md
   - Speed: performance.md
   - The electrodynamic tether: tether.md
+  - The long transfer: long-transfer.md
   - Pseudospectral schemes: pseudospectral.md
   - Method comparison: comparison.md
   - Parameter sweeps: sweeps.md
