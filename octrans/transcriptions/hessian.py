@@ -59,17 +59,22 @@ def nonzero_positions(sparsity: ca.Sparsity) -> np.ndarray:
     return pos
 
 
-def mapped_nonzeros(fn: ca.Function, instances: int, args: list, heavy: bool) -> ca.MX:
+def mapped_nonzeros(fn: ca.Function, instances: int, args: list, threaded: bool = False) -> ca.MX:
     """The output nonzeros of ``fn`` (compiled by :func:`~octrans.kernels.kernel` where that
-    pays) at every instance, instance after instance: ``fn.nnz_out(0) * instances`` values."""
+    pays) at every instance, instance after instance: ``fn.nnz_out(0) * instances`` values.
+
+    ``threaded``: evaluate an *interpreted* kernel on two threads.  Compiled kernels run on one:
+    on the librating tether's compiled Hessian two threads were within noise at 400 nodes
+    (10.3-10.9 against 11.6 ms) and slower or within noise at 1600 and 6400 (2 cores, two runs).
+    """
     compiled = kernel(fn, instances)
-    mapped = compiled.map(instances, "thread", 2) if heavy else compiled.map(instances)
+    mapped = compiled.map(instances, "thread", 2) if threaded and compiled is fn else compiled.map(instances)
     return ca.vec(mapped(*args).nz[:])
 
 
-#: the work per Hessian call (instances x local entries) above which two threads evaluate it;
-#: measured on the tether (399 intervals x 24^2 entries: faster with threads) against the
-#: brachistochrone at 50-800 nodes (slower)
+#: the work per interpreted Hessian call (instances x local entries) above which two threads
+#: evaluate it; measured on the tether (399 intervals x 24^2 entries: faster with threads)
+#: against the brachistochrone at 50-800 nodes (slower)
 THREADED_WORK = 100_000
 
 

@@ -78,11 +78,6 @@ def _entries(t: RowTerm, jac: ca.Function):
     return row[keep], col[keep], coef[keep], src[keep], K * jac.nnz_out(0)
 
 
-#: instructions per Jacobian call above which two threads evaluate it (the librating tether's
-#: defects: 399 x 6,637 runs faster with them; small problems slower)
-THREADED_WORK = 2_000_000
-
-
 def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] = ()) -> ca.Function:
     """``jac_g: z -> (g, dg/dz)`` of ``nlp`` from the terms, with CasADi's Jacobian of each
     constraint block they leave (end values, events: a few rows, differentiated block by block
@@ -120,7 +115,7 @@ def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] =
         K = t.index.shape[0]
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((coef, (pos, src)), shape=(keys.size, nsrc))
-        values += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(jac, K, t.args, K * jac.n_instructions() >= THREADED_WORK))
+        values += ca.mtimes(scipy_to_casadi(M), mapped_nonzeros(jac, K, t.args))
     for J, row, col in rest:
         pos = np.searchsorted(keys, col.astype(np.int64) * m + row)
         M = sp.csc_matrix((np.ones(pos.size), (pos, np.arange(pos.size))), shape=(keys.size, pos.size))
