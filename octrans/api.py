@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import inspect
+import itertools
 import math
 import numbers
 import time
@@ -166,15 +167,22 @@ def solve(
     if tolerance is None:
         sol = _solve_mesh(ocp, scheme, nlp_solver, guess, compile_mode)
     else:
-        def tighten(factor):
-            tight = nlp_solver.tightened(factor)
-            return None if tight is None else (lambda sch, g: _solve_mesh(ocp, sch, tight, g, compile_mode))
-
-        sol = refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g, compile_mode), scheme, ocp, tolerance=float(tolerance),
-                     guess=guess, max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes, tighten=tighten)
+        sol = _refine(ocp, scheme, nlp_solver, guess, compile_mode, tolerance=float(tolerance),
+                      max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes)
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
     return sol
+
+
+def _refine(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess, compile_mode: str, **limits):
+    """:func:`~octrans.refinement.loop.refine` with meshes solved by :func:`_solve_mesh`, and the
+    solver's tightened copy for a final re-solve."""
+    def tighten(factor):
+        tight = nlp_solver.tightened(factor)
+        return None if tight is None else (lambda sch, g: _solve_mesh(ocp, sch, tight, g, compile_mode))
+
+    return refine(lambda sch, g: _solve_mesh(ocp, sch, nlp_solver, g, compile_mode), scheme, ocp, guess=guess,
+                  tighten=tighten, **limits)
 
 
 def _node_sequence(nodes, mesh) -> list[int] | None:
@@ -185,7 +193,7 @@ def _node_sequence(nodes, mesh) -> list[int] | None:
         raise DefinitionError("give either mesh= or a sequence nodes=[...], not both")
     if not nodes or any(isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 2 for n in nodes):
         raise DefinitionError(f"nodes=[...] must list integers >= 2, e.g. [400, 1600, 6400]; got {list(nodes)!r}")
-    if any(b <= a for a, b in zip(nodes, nodes[1:])):
+    if any(b <= a for a, b in itertools.pairwise(nodes)):
         raise DefinitionError(f"nodes=[...] must increase (coarse to fine), got {list(nodes)!r}")
     return [int(n) for n in nodes]
 

@@ -202,7 +202,7 @@ def _build(code: str, target: Path, cc: str, flags: tuple[str, ...]) -> None:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(code)
-        done = subprocess.run([cc, *flags, "-o", obj, source], capture_output=True, text=True)
+        done = subprocess.run([cc, *flags, "-o", obj, source], capture_output=True, text=True, check=False)
         if done.returncode != 0:
             raise CompileError(f"compiling the kernel {target.stem} with {cc} failed "
                                f"(exit {done.returncode}): {done.stderr.strip()[-400:]}; "

@@ -28,24 +28,23 @@ class ConstraintRows:
 
     def __init__(self):
         self.layout = Layout()
-        self._g, self._lb, self._ub = [], [], []
-        #: each block's scaled rows as an MX column, by name (:mod:`.jacobian` differentiates
-        #: the blocks it has no kernel for one by one)
+        self._lb, self._ub = [], []
+        #: each block's scaled rows as an MX column, by name, in order (:mod:`.jacobian`
+        #: differentiates the blocks it has no kernel for one by one)
         self.expressions: dict[str, ca.MX] = {}
 
     def add(self, name: str, expr: ca.MX, lo, hi, scale) -> None:
         """Rows ``lo <= expr <= hi`` (user units, broadcast to ``expr``'s shape), divided by ``scale``."""
         shape = (int(expr.size1()), int(expr.size2()))
         blk = self.layout.add(name, shape, scale)
-        self._g.append(ca.reshape(expr / ca.DM(blk.scale), -1, 1))
-        self.expressions[name] = self._g[-1]
+        self.expressions[name] = ca.reshape(expr / ca.DM(blk.scale), -1, 1)
         self._lb.append((np.broadcast_to(lo, shape) / blk.scale).ravel(order="F"))
         self._ub.append((np.broadcast_to(hi, shape) / blk.scale).ravel(order="F"))
 
     def stack(self) -> tuple[ca.MX, np.ndarray, np.ndarray]:
-        if not self._g:
+        if not self.expressions:
             return ca.MX(0, 1), np.zeros(0), np.zeros(0)
-        return ca.vertcat(*self._g), np.concatenate(self._lb), np.concatenate(self._ub)
+        return ca.vertcat(*self.expressions.values()), np.concatenate(self._lb), np.concatenate(self._ub)
 
 
 @dataclass

@@ -200,6 +200,19 @@ def endpoint_term(ocp, V, C, x0_block, xf_block, X0, XF, t0, tf, P, lam_f, lam_g
     return Term(local_hessian(fn, 2), index, coef, [ca.vertcat(X0, XF, t0, tf, P), lam_f, beta_all])
 
 
+def point_set_arguments(ocp, V, point_sets, P, t0, tf):
+    """For each set of control points, ``(index, coef, w)``: the affine map and the MX value
+    (``dim x K``) of ``w = [x, u, p, t]`` at its points (``point_sets`` as in :func:`path_terms`)."""
+    out = []
+    for x_block, u_block, tau, X, U in point_sets:
+        tau = np.asarray(tau)
+        K = tau.size
+        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
+                                    time_block(V, ocp.t_scale, 1 - tau, tau)])
+        out.append((index, coef, ca.vertcat(X, U, ca.repmat(P, 1, K), t0 + (tf - t0) * ca.DM(tau).T)))
+    return out
+
+
 def path_terms(ocp, V, C, point_sets, P, t0, tf, lam_g) -> list[Term]:
     """The path constraints at every set of control points, ``w = [x, u, p, t]`` per point.
 
@@ -213,12 +226,9 @@ def path_terms(ocp, V, C, point_sets, P, t0, tf, lam_g) -> list[Term]:
     hess = local_hessian(ca.Function("path_lagrangian", [wp, nu_c], [ca.dot(nu_c, ocp.c(xs, us, ps, tt))]), 1)
     nu_all = block_multipliers(C, "path", lam_g)
     terms, start = [], 0
-    for x_block, u_block, tau, X, U in point_sets:
-        K = np.asarray(tau).size
-        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
-                                    time_block(V, ocp.t_scale, 1 - np.asarray(tau), np.asarray(tau))])
-        T = t0 + (tf - t0) * ca.DM(np.asarray(tau)).T
-        terms.append(Term(hess, index, coef, [ca.vertcat(X, U, ca.repmat(P, 1, K), T), nu_all[:, start:start + K]]))
+    for index, coef, w in point_set_arguments(ocp, V, point_sets, P, t0, tf):
+        K = index.shape[0]
+        terms.append(Term(hess, index, coef, [w, nu_all[:, start:start + K]]))
         start += K
     return terms
 

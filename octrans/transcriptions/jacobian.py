@@ -40,7 +40,7 @@ class RowTerm:
     args: list
 
     @classmethod
-    def one_to_one(cls, fn, rows: np.ndarray, scale: np.ndarray, index, coef, args) -> "RowTerm":
+    def one_to_one(cls, fn, rows: np.ndarray, scale: np.ndarray, index, coef, args) -> RowTerm:
         """Output ``i`` of instance ``k`` is row ``rows[k, i]`` itself, divided by ``scale[i]``."""
         weight = np.broadcast_to(1.0 / np.asarray(scale, float), rows.shape)
         return cls(fn, rows[:, :, None], weight[:, :, None].copy(), index, coef, args)
@@ -65,7 +65,7 @@ def block_rows(block, instances: int) -> np.ndarray:
 def _entries(t: RowTerm, jac: ca.Function):
     """``(row, col, coef, source)`` of every structurally nonzero contribution of a term
     (``jac``: its local Jacobian); ``source`` indexes the mapped kernel's nonzeros."""
-    K, dim, R = t.index.shape
+    K = t.index.shape[0]
     local = nonzero_positions(jac.sparsity_out(0))
     i, j = np.nonzero(local >= 0)                           # the local pattern: output i, argument j
     at = local[i, j]
@@ -93,15 +93,10 @@ def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] =
         covered[t.rows[t.weight != 0]] = True
     jacobians = [local_jacobian(t.fn) for t in terms]
     parts = [_entries(t, jac) for t, jac in zip(terms, jacobians)]
+    by_casadi = [(np.arange(C[name].start, C[name].stop), expr) for name, expr in nlp.info["row_expressions"].items()
+                 if not covered[C[name].start:C[name].stop].any()]
     rest = []                                        # (jacobian, its rows in g, its columns)
-    for name, expr in nlp.info["row_expressions"].items():
-        block = C[name]
-        if covered[block.start:block.stop].any():
-            continue
-        J = ca.jacobian(expr, z)
-        rr, cc = J.sparsity().get_triplet()
-        rest.append((J, block.start + np.asarray(rr, int), np.asarray(cc, int)))
-    for rows_of, expr in linear:
+    for rows_of, expr in [*by_casadi, *linear]:
         J = ca.jacobian(expr, z)
         rr, cc = J.sparsity().get_triplet()
         rest.append((J, np.asarray(rows_of)[np.asarray(rr, int)], np.asarray(cc, int)))
@@ -126,7 +121,7 @@ def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] =
 def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
     """The path constraints at every set of control points, ``w = [x, u, p, t]`` per point
     (``point_sets`` as in :func:`.hessian.path_terms`)."""
-    from .hessian import affine_index, parameter_block, time_block
+    from .hessian import point_set_arguments
 
     nx, nw = ocp.nx, ocp.nx + ocp.nu
     wp = ca.SX.sym("w", nw + ocp.np + 1)
@@ -135,13 +130,8 @@ def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
     block = C["path"]
     all_rows = block_rows(block, block.shape[1])
     terms, start = [], 0
-    for x_block, u_block, tau, X, U in point_sets:
-        tau = np.asarray(tau)
-        K = tau.size
-        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
-                                    time_block(V, ocp.t_scale, 1 - tau, tau)])
-        T = t0 + (tf - t0) * ca.DM(tau).T
-        terms.append(RowTerm.one_to_one(fn, all_rows[start:start + K], block.scale[:, 0], index, coef,
-                                        [ca.vertcat(X, U, ca.repmat(P, 1, K), T)]))
+    for index, coef, w in point_set_arguments(ocp, V, point_sets, P, t0, tf):
+        K = index.shape[0]
+        terms.append(RowTerm.one_to_one(fn, all_rows[start:start + K], block.scale[:, 0], index, coef, [w]))
         start += K
     return terms

@@ -496,14 +496,7 @@ class LegendrePseudospectral(Transcription):
         nx, nu, npar = ocp.nx, ocp.nu, ocp.np
         Nc = self.index.n_colloc
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.m)
-        cols = np.asarray(self.colloc_index)
-        index, coef = hs.affine_index([
-            hs.variable_block(V["x"].start, nx, cols, 0, nx, ocp.x_scale),
-            hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale),
-            hs.parameter_block(V, ocp.p_scale, Nc),
-            hs.time_block(V, ocp.t_scale, np.ones(Nc), np.zeros(Nc)),
-            hs.time_block(V, ocp.t_scale, np.zeros(Nc), np.ones(Nc)),
-        ])
+        index, coef, w_all = self._point_arguments(ocp, V, Xc, U, P, t0, tf)
         w = ca.SX.sym("w", index.shape[1])
         xs, us, ps, t0s, tfs = ca.vertsplit(w, [0, nx, nx + nu, nx + nu + npar, nx + nu + npar + 1, nx + nu + npar + 2])
         tau_i = ca.SX.sym("tau")
@@ -520,7 +513,6 @@ class LegendrePseudospectral(Transcription):
             a_all += ca.mtimes(hs.block_multipliers(C, "quadrature", lam_g), ca.sparsify(ca.DM(self._segment_weights())).T)
         b_all = (ca.mtimes(lam_f * ca.DM(c_q), ca.DM(self.quad_weights).T) if ocp.nq else ca.MX(0, Nc))
         c_all = hs.block_multipliers(C, "path", lam_g) if "path" in C else ca.MX(0, Nc)
-        w_all = ca.vertcat(Xc, U, ca.repmat(P, 1, Nc), ca.repmat(t0, 1, Nc), ca.repmat(tf, 1, Nc))
         terms = [hs.Term(hs.local_hessian(fn, 4), index, coef,
                          [w_all, a_all, b_all, c_all, ca.DM(self.tau_colloc).T])]
         Ns = self.index.n_support
