@@ -9,7 +9,7 @@
 Each cell: relative error of the objective against the reference in
 ``octrans_textbook.suite.SUITE``, solver iterations, wall time of ``oc.solve`` (build and
 solve), status, and ``sol.verify().max_error`` (the propagation check).  Solves run one
-after another; each is capped by IPOPT's ``max_cpu_time`` (``--time-limit``, 60 s), and
+after another; each is capped by the solver's own time limit (``--time-limit``, 60 s), and
 ``--subprocess`` also runs each in a fresh process killed after twice that wall time (for a
 build or a solver that does not honour the cap).
 """
@@ -42,7 +42,10 @@ def run_one(name: str, scheme: str, mesh_kw: dict[str, int], solver: str = "ipop
     import octrans as oc
     from octrans_textbook.suite import relative_error
 
-    options = {"max_cpu_time": float(time_limit)} if solver == "ipopt" else {}
+    from octrans import registry
+
+    limit = registry.lookup("solver", solver).time_limit_option  # IPOPT max_wall_time, SQP time_limit
+    options = {limit: float(time_limit)} if limit else {}
     row: dict[str, Any] = {"problem": name, "scheme": scheme, "mesh": mesh_kw, "solver": solver}
     t0 = time.perf_counter()
     try:
@@ -114,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--nodes", type=int, default=DEFAULT_NODES, help="local schemes (default 200)")
     ap.add_argument("--segments", type=int, default=DEFAULT_SEGMENTS, help="pseudospectral (default 40)")
     ap.add_argument("--degree", type=int, default=DEFAULT_DEGREE, help="pseudospectral (default 5)")
-    ap.add_argument("--time-limit", type=float, default=60.0, help="IPOPT max_cpu_time per solve [s]")
+    ap.add_argument("--time-limit", type=float, default=60.0, help="the solver's own time limit per solve [s]")
     ap.add_argument("--subprocess", action="store_true", help="each solve in its own process (wall-time kill)")
     ap.add_argument("--out", help="also write the table (markdown) to this file")
     ap.add_argument("--json", help="also write the raw rows to this JSON file")

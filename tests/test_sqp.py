@@ -9,7 +9,7 @@ import scipy.sparse as sp
 import octrans as oc
 from octrans.nlp import NLP, Layout
 from octrans.solvers.convexify import Convexifier, is_positive_definite
-from octrans.solvers.qp import INF, FaceKKT, OSQPBackend, active_set_polish, qp_residual
+from octrans.solvers.qp import INF, FaceKKT, OSQPBackend, primal_active_set, primal_dual_active_set, qp_residual
 from octrans.solvers.sqp import SQP
 
 
@@ -100,7 +100,7 @@ def test_polish_matches_a_dense_direct_solve(seed):
     backend = OSQPBackend(P, A, polishing=False)  # our polish alone
     rough = backend.solve(P, q, A, l, u, eps=1e-4)
     assert rough.ok
-    pol = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15)
+    pol = primal_dual_active_set(P, q, A, l, u, rough.x, rough.y, max_iter=15)
     assert pol is not None and pol.polished
     x = cp.Variable(q.size)
     fin_l, fin_u = l > -INF, u < INF
@@ -110,14 +110,14 @@ def test_polish_matches_a_dense_direct_solve(seed):
     np.testing.assert_allclose(pol.x, x.value, atol=1e-7)
     assert pol.residual < 1e-9 < qp_residual(P, q, A, l, u, rough.x, rough.y)
     # the same with the active bounds eliminated instead of added as rows (rows 40.. are I)
-    elim = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40)
+    elim = primal_dual_active_set(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40)
     assert elim is not None
     np.testing.assert_allclose(elim.x, pol.x, atol=1e-10)
     np.testing.assert_allclose(elim.y, pol.y, atol=1e-9)
     assert elim.residual < 1e-9
     # and with the KKT systems factorised by QDLDL on one fixed pattern (P is positive definite)
     kkt = FaceKKT(P, A[:40])
-    fast = active_set_polish(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40, kkt=kkt)
+    fast = primal_dual_active_set(P, q, A, l, u, rough.x, rough.y, max_iter=15, bound_rows=40, kkt=kkt)
     assert fast is not None and kkt.factorisations >= 1 and fast.info["inertia_ok"]
     np.testing.assert_allclose(fast.x, pol.x, atol=1e-10)
     np.testing.assert_allclose(fast.y, pol.y, atol=1e-9)
@@ -204,7 +204,7 @@ def test_polish_gives_up_on_a_singular_face():
     l = np.concatenate([[1.0, 2.0], np.full(n, -10.0)])  # inconsistent copies: x0 + x1 = 1 and = 2
     u = np.concatenate([[1.0, 2.0], np.full(n, 10.0)])
     kkt = FaceKKT(P, Ag)
-    res = active_set_polish(P, np.zeros(n), A, l, u, np.zeros(n), np.zeros(n + 2), bound_rows=2, kkt=kkt)
+    res = primal_dual_active_set(P, np.zeros(n), A, l, u, np.zeros(n), np.zeros(n + 2), bound_rows=2, kkt=kkt)
     assert res is None and kkt.factorisations == 1
 
 
@@ -227,13 +227,13 @@ def test_polish_backs_off_a_singular_face_without_the_lu(monkeypatch):
     l = np.array([1.0, -1.0, 0.7, -1.0])
     u = np.array([1.0, 0.4, 1.0, 1.0])
     kkt = FaceKKT(P, Ag)
-    res = active_set_polish(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt)
+    res = primal_dual_active_set(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt)
     assert res is not None and kkt.factorisations == 3
     np.testing.assert_allclose(res.x, [0.3, 0.7, 0.0], atol=1e-12)
     np.testing.assert_allclose(res.y, [0.2, 0.0, -0.4, 0.0], atol=1e-12)
     # max_singular=1 (a face step's cheap way out) gives up at that singular face instead
     kkt = FaceKKT(P, Ag)
-    res = active_set_polish(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt,
+    res = primal_dual_active_set(P, q, A, l, u, np.array([0.2, 0.8, 0.0]), np.zeros(4), bound_rows=1, kkt=kkt,
                             max_singular=1)
     assert res is None and kkt.factorisations == 2
 
@@ -246,12 +246,13 @@ def test_elastic_qp_on_inconsistent_linearisation():
     C.add("g", (2, 1))
     nlp = NLP(z, ca.sumsqr(z), ca.vertcat(z[0], z[0]), -10 * np.ones(2), 10 * np.ones(2),
               np.array([1.0, 2.0]), np.array([1.0, 2.0]), np.zeros(2), V, C)
-    from octrans.solvers.sqp import _Run
+    from octrans.solvers.sqp.run import SQPRun
 
-    run = _Run(nlp, SQP().settings)
+    run = SQPRun(nlp, SQP().config)
     J = sp.csr_matrix(np.array([[1.0, 0.0], [1.0, 0.0]]))
     P = sp.identity(2, format="csc")
-    res, d, y, slack = run.elastic_qp(P, np.zeros(2), J, nlp.lbg, nlp.ubg, -10 * np.ones(2), 10 * np.ones(2), 100.0)
+    res, d, y, slack = run.steps.qp.elastic(P, np.zeros(2), J, nlp.lbg, nlp.ubg, -10 * np.ones(2), 10 * np.ones(2),
+                                            100.0)
     assert res.ok
     assert slack == pytest.approx(1.0, abs=1e-6)
     assert 1.0 - 1e-6 <= d[0] <= 2.0 + 1e-6
@@ -304,39 +305,55 @@ def test_unknown_sqp_option():
         SQP(hessian="newton")
 
 
-def _run(nlp, **options):
-    from octrans.solvers.sqp import _Run
+def _barrier(nlp, mu=0.1):
+    from octrans.solvers.sqp.barrier import Barrier
+    from octrans.solvers.sqp.iterate import Evaluator
 
-    return _Run(nlp, SQP(**options).settings)
+    return Barrier(Evaluator(nlp), mu)
 
 
 def test_fraction_to_boundary_by_hand():
     """W&B 2006 Eq. 15 with tau = 0.99 on HS071's box [1, 5]^4, worked out by hand."""
-    run = _run(hs071(), interior_start=True)
+    from octrans.solvers.sqp.barrier import NoBarrier
+
+    barrier = _barrier(hs071())
     z = np.array([2.0, 3.0, 4.0, 1.5])
     d = np.array([-2.0, 0.5, 2.0, 0.0])  # hits x1 = 1 at 0.5, x3 = 5 at 0.5
-    assert run.fraction_to_boundary(z, d) == pytest.approx(0.99 * 0.5)
-    assert run.fraction_to_boundary(z, np.array([0.1, 0.0, 0.0, 0.0])) == 1.0
-    run.barrier = 0.0  # plain SQP: the QP bounds hold the bounds, full step allowed
-    assert run.fraction_to_boundary(z, d) == 1.0
+    assert barrier.fraction_to_boundary(z, d) == pytest.approx(0.99 * 0.5)
+    assert barrier.fraction_to_boundary(z, np.array([0.1, 0.0, 0.0, 0.0])) == 1.0
+    # plain SQP: the QP bounds hold the bounds, full step allowed
+    assert NoBarrier().fraction_to_boundary(z, d) == 1.0
 
 
 def test_barrier_derivatives_match_finite_differences():
-    run = _run(hs071(), interior_start=True)
+    barrier = _barrier(hs071())
     z = np.array([1.5, 2.0, 4.5, 3.0])
-    run.zl = run.barrier / (z - 1.0)  # on the central path the primal-dual Hessian is the primal one
-    run.zu = run.barrier / (5.0 - z)
-    grad, diag = run.barrier_derivatives(z)
+    barrier.zl = barrier.mu / (z - 1.0)  # on the central path the primal-dual Hessian is the primal one
+    barrier.zu = barrier.mu / (5.0 - z)
+    grad, diag = barrier.gradient(z), barrier.hessian_diagonal(z)
     h = 1e-6
     for i in range(4):
         e = np.zeros(4)
         e[i] = h
-        fd = (run.barrier_value(z + e) - run.barrier_value(z - e)) / (2 * h)
+        fd = (barrier.value(z + e) - barrier.value(z - e)) / (2 * h)
         e2 = 1e-3 * e / h
-        fd2 = (run.barrier_value(z + e2) - 2 * run.barrier_value(z) + run.barrier_value(z - e2)) / 1e-6
+        fd2 = (barrier.value(z + e2) - 2 * barrier.value(z) + barrier.value(z - e2)) / 1e-6
         assert grad[i] == pytest.approx(fd, rel=1e-6)
         assert diag[i] == pytest.approx(fd2, rel=1e-4)
-    assert run.barrier_value(np.array([1.0, 2.0, 2.0, 2.0])) == np.inf  # on a bound: outside the interior
+    assert barrier.value(np.array([1.0, 2.0, 2.0, 2.0])) == np.inf  # on a bound: outside the interior
+
+
+def test_barrier_parameter_decreases_superlinearly_then_drops():
+    """W&B 2006 Eq. 7: mu <- min(0.2 mu, mu^1.5): 0.1 -> 0.02 -> 0.002828... -> 1.5e-4 ...; below
+    0.1 tol the barrier is dropped (NoBarrier)."""
+    barrier = _barrier(hs071(), mu=0.1)
+    assert barrier.decreased(1e-8).mu == pytest.approx(0.02)
+    assert barrier.decreased(1e-8).mu == pytest.approx(0.02 ** 1.5)
+    mus = []
+    while barrier.on:
+        mus.append(barrier.mu)
+        barrier = barrier.decreased(1e-8)
+    assert mus[-1] >= 1e-9 and mus[-1] ** 1.5 < 1e-9 and barrier.mu == 0.0
 
 
 def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
@@ -345,15 +362,18 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     reduced Hessian on {d1 + d2 + d3 = 0} is still positive definite: the step is the face's
     minimiser although d'Hd < 0 (the inertia test accepts what the curvature test of the
     inertia-free method would refuse); with H33 = -3 the reduced Hessian is indefinite: refused."""
-    run = _run(hs071(), face_step=True)
-    run.n, run.m = 3, 1  # one general row, then the bound rows (the identity)
+    from collections import Counter
+
+    from octrans.solvers.sqp.qpsolve import QPSolver
+    from octrans.solvers.sqp.settings import resolve
+
     H = sp.csc_matrix(np.diag([2.0, 1.0, -0.5]))
-    run.face_kkt = FaceKKT(H, sp.csc_matrix(np.ones((1, 3))))
+    solver = QPSolver(resolve({}), H, sp.csc_matrix(np.ones((1, 3))), Counter())
     q = np.array([1.0, -1.0, -3.0])
     A = sp.csc_matrix(np.vstack([np.ones((1, 3)), np.eye(3)]))
     l = np.array([1.0, -10.0, -10.0, 0.0])
     u = np.array([1.0, 10.0, 10.0, 0.0])
-    res = run.face_step(H, q, A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
+    res = solver.face_step(H, q, A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
     assert res is not None and res.info["inertia_ok"]
     # on the face d3 = 0, d2 = 1 - d1: minimise d1^2 + (1-d1)^2/2 + d1 - (1-d1)  ->  d1 = -1/3
     np.testing.assert_allclose(res.x, [-1.0 / 3.0, 4.0 / 3.0, 0.0], atol=1e-10)
@@ -361,12 +381,12 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     # d3 free and q = 0: H d = lambda (1,1,1) on the plane -> d = (-1, -2, 4), d'Hd = -2 < 0, but
     # Z'HZ = [[1.5, -0.5], [-0.5, 0.5]] (Z = [[1, 0], [0, 1], [-1, -1]]) is positive definite
     l[3], u[3] = -10.0, 10.0
-    res = run.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
+    res = solver.face_step(H, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0)
     assert res is not None
     np.testing.assert_allclose(res.x, [-1.0, -2.0, 4.0], atol=1e-10)
     # H33 = -3: Z'HZ = [[-1, -3], [-3, -2]] is indefinite -> no face step
     H3 = sp.csc_matrix(np.diag([2.0, 1.0, -3.0]))
-    assert run.face_step(H3, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
+    assert solver.face_step(H3, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
 
 
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
@@ -536,8 +556,7 @@ def test_primal_active_set_follows_negative_curvature_to_the_other_bound():
     q = np.array([-1.5, 0.0])
     A = sp.identity(2, format="csc")
     l, u = np.full(2, -1.0), np.full(2, 1.0)
-    res = active_set_polish(P, q, A, l, u, np.array([-1.0, 0.0]), np.array([-1.0, 0.0]), bound_rows=0,
-                            primal_start=True)
+    res = primal_active_set(P, q, A, l, u, np.array([-1.0, 0.0]), np.array([-1.0, 0.0]), bound_rows=0)
     assert res is not None
     np.testing.assert_allclose(res.x, [1.0, 0.0], atol=1e-14)
     np.testing.assert_allclose(res.y, [2.5, 0.0], atol=1e-12)
@@ -556,7 +575,7 @@ def test_primal_active_set_matches_the_convex_qp_solution(seed):
     q = 3.0 * rng.normal(size=n)
     A = sp.identity(n, format="csc")
     l, u = -np.ones(n), np.ones(n)
-    res = active_set_polish(P, q, A, l, u, np.zeros(n), np.zeros(n), bound_rows=0, primal_start=True, max_iter=60)
+    res = primal_active_set(P, q, A, l, u, np.zeros(n), np.zeros(n), bound_rows=0, max_iter=60)
     assert res is not None
     x = cp.Variable(n)
     cp.Problem(cp.Minimize(0.5 * cp.quad_form(x, cp.psd_wrap(P)) + q @ x), [x >= l, x <= u]).solve(
@@ -578,8 +597,8 @@ def test_primal_active_set_keeps_the_ordinary_step_when_the_curvature_along_it_i
     l = np.concatenate([[-INF], np.full(3, -10.0)])
     u = np.concatenate([[INF], np.full(3, 10.0)])
     kkt = FaceKKT(sp.identity(3, format="csc"), Ag)
-    res = active_set_polish(P, q, A, l, u, np.array([0.0, 0.0, -10.0]), np.array([0.0, 0.0, 0.0, -1.0]),
-                            bound_rows=1, kkt=kkt, primal_start=True)
+    res = primal_active_set(P, q, A, l, u, np.array([0.0, 0.0, -10.0]), np.array([0.0, 0.0, 0.0, -1.0]),
+                            bound_rows=1, kkt=kkt)
     assert res is not None
     np.testing.assert_allclose(res.x, [0.0, 0.0, 2.0], atol=1e-12)
     assert res.info["inertia_ok"] is False
@@ -599,7 +618,7 @@ def test_primal_active_set_pivots_where_the_released_face_has_no_curvature():
     l = np.array([-INF, 0.0, 0.0])
     u = np.array([INF, 1.0, 1.0])
     kkt = FaceKKT(sp.identity(2, format="csc"), Ag)
-    res = active_set_polish(P, q, A, l, u, np.zeros(2), np.zeros(3), bound_rows=1, kkt=kkt, primal_start=True)
+    res = primal_active_set(P, q, A, l, u, np.zeros(2), np.zeros(3), bound_rows=1, kkt=kkt)
     assert res is not None and kkt.factorisations == 3
     np.testing.assert_allclose(res.x, [1.0, 0.5], atol=1e-12)
     np.testing.assert_allclose(res.y, [0.0, 1.0, 0.0], atol=1e-12)
@@ -614,7 +633,7 @@ def test_primal_active_set_without_face_kkt_releases_plainly():
     q = np.array([-2.0, -0.5])
     A = sp.identity(2, format="csc")
     l, u = np.zeros(2), np.ones(2)
-    res = active_set_polish(P, q, A, l, u, np.zeros(2), np.zeros(2), primal_start=True)
+    res = primal_active_set(P, q, A, l, u, np.zeros(2), np.zeros(2))
     assert res is not None
     np.testing.assert_allclose(res.x, [1.0, 0.5], atol=1e-12)
     np.testing.assert_allclose(res.y, [1.0, 0.0], atol=1e-12)
@@ -632,7 +651,48 @@ def test_polish_counts_equal_bounds_as_fixed_variables():
     l = np.array([1.0, 0.5, -1.0, 0.1])
     u = np.array([1.0, 0.5, 0.8, 1.0])
     kkt = FaceKKT(P, Ag)
-    res = active_set_polish(P, q, A, l, u, np.full(3, 0.5), np.zeros(4), bound_rows=1, kkt=kkt)
+    res = primal_dual_active_set(P, q, A, l, u, np.full(3, 0.5), np.zeros(4), bound_rows=1, kkt=kkt)
     assert res is not None and kkt.factorisations == 2
     np.testing.assert_allclose(res.x, [0.5, 0.8, 0.2], atol=1e-12)
     np.testing.assert_allclose(res.y[2], 0.4, atol=1e-12)
+
+
+def test_settings_are_frozen_typed_and_checked():
+    """Options become a frozen SQPSettings; wrong types, values and names are errors that name the
+    option and what is accepted."""
+    import dataclasses
+
+    from octrans.solvers.sqp.settings import SQPSettings
+
+    cfg = SQP(tol=1e-9).config
+    assert isinstance(cfg, SQPSettings) and cfg.tol == 1e-9
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cfg.tol = 1.0
+    for bad, match in (({"tol": -1.0}, "tol must be a positive number"), ({"max_iter": 2.5}, "max_iter"),
+                       ({"polish": "yes"}, "polish must be True or False"), ({"qp_solver": "gurobi"}, "qp_solver"),
+                       ({"trust_radius": 0.0}, "trust_radius")):
+        with pytest.raises(oc.DefinitionError, match=match):
+            SQP(**bad)
+    with pytest.raises(oc.UnknownNameError, match="sqp preset"):
+        SQP(preset="fast")
+
+
+def test_contradictory_options_raise_and_dependent_defaults_follow():
+    """An option given with a partner that contradicts it is an error naming both; one the preset
+    switched on follows the options given (derived off), and the settings say so."""
+    with pytest.raises(oc.DefinitionError, match=r"interior_start=True needs line_search='filter'.*got line_search='l1'"):
+        SQP(interior_start=True, line_search="l1")
+    with pytest.raises(oc.DefinitionError, match=r"face_step=True needs polish=True"):
+        SQP(face_step=True, polish=False)
+    with pytest.raises(oc.DefinitionError, match=r"fallback=True needs interior_start=True"):
+        SQP(preset="plain", fallback=True)
+    with pytest.raises(oc.DefinitionError, match=r"cvxpy_solver='CLARABEL' needs qp_solver='cvxpy'"):
+        SQP(cvxpy_solver="CLARABEL")
+    bang = SQP(preset="bang-bang").config
+    assert bang.interior_start and bang.face_step and bang.fallback
+    l1 = SQP(preset="bang-bang", line_search="l1").config
+    assert not l1.interior_start and l1.face_step and not l1.fallback  # fallback follows interior_start
+    bfgs = SQP(preset="bang-bang", hessian="bfgs").config
+    assert not (bfgs.interior_start or bfgs.face_step or bfgs.fallback)
+    assert SQP(preset="bang-bang", interior_start=False).config.face_step
+    assert SQP(qp_solver="cvxpy", cvxpy_solver="CLARABEL").config.cvxpy_solver == "CLARABEL"

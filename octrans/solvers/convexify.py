@@ -19,7 +19,7 @@ Positive definiteness is decided from the inertia of a symmetric LDL'-like facto
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -35,6 +35,8 @@ class Modification:
     rho: float = 0.0
     shift: float = 0.0
     clipped: int = 0  # eigenvalues raised (block method)
+    #: the variable bounds among the augmented-Lagrangian rows (their multipliers are corrected too)
+    active_bounds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     def __str__(self) -> str:
         if self.method == "none":

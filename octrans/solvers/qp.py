@@ -3,16 +3,13 @@
 - :class:`OSQPBackend`: OSQP (Stellato et al. 2020) set up once on a fixed sparsity, values
   updated every call, warm-started, tolerances set per call;
 - :class:`CvxpyBackend`: the same QP through cvxpy, to cross-check with any installed solver;
-- :func:`active_set_polish`: our own polish — identify the active set from the multipliers
-  and constraint values, solve the equality-constrained KKT system with a sparse direct
-  factorisation and iterative refinement, then correct the working set by primal-dual
-  active-set steps (Hintermüller, Ito & Kunisch 2002) until signs and feasibility hold, with
-  safeguards for degenerate faces and a primal active-set method (Nocedal & Wright 2006,
-  Alg. 16.3, and Sec. 16.8 for faces without a minimiser) where they cycle; its release step
-  follows the direction that leaves the released constraint and keeps the others, to the line's
-  minimiser or the first constraint in the way, so that a face without curvature (the controls
-  of a bang-bang QP) is not factorised where QDLDL's factors of the current face give that
-  direction (inertia-controlling methods: Gill, Murray, Saunders & Wright, SIAM Review 33, 1991);
+- our own polish, two active-set methods over one :class:`FaceSolver` (the KKT system of a
+  working set by a sparse direct factorisation with iterative refinement):
+  :func:`primal_dual_active_set` (Hintermüller, Ito & Kunisch 2002) from the active set OSQP's
+  point suggests, with safeguards for degenerate faces, handing over to
+  :func:`primal_active_set` (Nocedal & Wright 2006, Alg. 16.3, Sec. 16.8 for faces without a
+  minimiser; inertia-controlling pivots of Gill, Murray, Saunders & Wright, SIAM Review 33, 1991)
+  where it cycles;
 - :class:`FaceKKT`: the polish's KKT systems on one fixed pattern, factorised by QDLDL (one
   symbolic analysis per SQP solve, the inertia from ``D``), SuperLU where that is unstable.
 
@@ -205,53 +202,149 @@ def refine(solve, K0, rhs: np.ndarray, steps: int):
     return best, best_res
 
 
-def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
-                      bound_rows: int | None = None, kkt: FaceKKT | None = None,
-                      primal_start: bool = False, max_singular: int | None = None) -> QPResult | None:
-    """Exact solution of the QP on the active set suggested by ``(x, y)`` (see module doc).
+#: multipliers below this (relative to max(1, |y|)) have no sign; constraint gaps and
+#: violations below this (relative to max(1, |Ax|)) are zero
+SIGN_TOL, GAP_TOL = 1e-9, 1e-9
+#: a face solve is accepted with a refined residual below this (relative to the rhs)
+SOLVE_TOL = 1e-8
+
+
+class _Face:
+    """One working set solved: the point ``x``, multipliers ``y`` and what they violate."""
+
+    def __init__(self, x, y, fact, lower, upper, active, fixed, general):
+        self.x, self.y, self.fact = x, y, fact
+        self.lower, self.upper, self.active, self.fixed, self.general = lower, upper, active, fixed, general
+
+
+class FaceSolver:
+    """The QP ``min 1/2 x'Px + q'x  s.t.  l <= A x <= u`` and the KKT systems of its working sets
+    (lower/upper masks over the rows of ``A``).  Shared by the two active-set methods below.
 
     ``bound_rows=r0`` says that rows ``r0 .. r0+n-1`` of ``A`` are the identity (the variable
     bounds, as in the SQP's QP): the variables at an active bound are then eliminated from the
     KKT system instead of adding a row each, and their multipliers recovered from stationarity.
     With ``kkt`` (a :class:`FaceKKT` for ``A``'s first ``bound_rows`` rows, which must then be
-    all the general rows) the systems are factorised by QDLDL on its fixed pattern and the
-    result's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite
-    (``reg`` is then the one of ``kkt``; this one applies to the SuperLU systems).
-
-    The working set is corrected by primal-dual active-set steps, with three safeguards: no more
-    fixed variables than the active general rows leave free (the most violated added first); a
-    singular face backs off (first without the constraints identified by the gap alone, then with
-    half the last additions); a cycle switches to the primal active-set method from the last
-    feasible point met, which on a face without a minimiser follows the negative curvature to
-    the first blocking constraint.  ``primal_start=True`` runs that method from the start (``x``
-    must then be feasible).  ``max_singular``: give up (None) at that many singular faces.
+    all the general rows) the systems are factorised by QDLDL on its fixed pattern and a
+    solution's ``info["inertia_ok"]`` says whether the reduced Hessian is positive definite
+    (``reg`` then is the one of ``kkt``; this one applies to the SuperLU systems).
     """
-    n, m = P.shape[0], A.shape[0]
-    A = sp.csr_matrix(A)
-    Ax = A @ x
-    scale_y = _scale(y)
-    tol_y = 1e-9 * scale_y
-    eq = (l == u)
-    gap = 1e-9 * np.maximum(1.0, np.abs(Ax))
-    lower = ~eq & (l > -INF) & ((y < -tol_y) | ((Ax - l < gap) & (y <= 0)))
-    upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
-    upper &= ~lower
-    if primal_start:  # the primal method starts on the constraints that are tight at x
-        lower &= Ax - l < gap
-        upper &= u - Ax < gap
-    weak = (lower | upper) & (np.abs(y) <= tol_y)  # identified by the gap alone
-    # the last update (working set before it, constraints it added most violated first and on
-    # which side, constraints it released): to back off from a singular face or a cycle
-    previous = None
-    # after a cycle: a primal active-set method (Nocedal & Wright 2006, Alg. 16.3) from the
-    # last feasible point the iteration met: ratio test to the first blocking constraint, one
-    # release (most wrong multiplier) at a time; it cannot cycle on a nondegenerate QP
-    primal, x_cur, feasible_seen = primal_start, (x.copy() if primal_start else None), None
 
-    def first_blocking(x_from, p, rows):
+    def __init__(self, P, q, A, l, u, *, reg: float = 1e-11, bound_rows: int | None = None,
+                 kkt: FaceKKT | None = None):
+        self.P, self.q, self.l, self.u = sp.csc_matrix(P), q, l, u
+        self.A = sp.csr_matrix(A)
+        self.n, self.m = self.P.shape[0], self.A.shape[0]
+        self.reg, self.bound_rows = reg, bound_rows
+        self.eq = l == u
+        self.Ag = self.A[:bound_rows] if kkt is not None else None
+        if kkt is not None and not (bound_rows == kkt.m and self.m == kkt.m + self.n and kkt.load(self.P, self.Ag)):
+            kkt = None
+        self.kkt = kkt
+
+    def working_set(self, x, y, tight_only: bool = False):
+        """``(lower, upper, weak)`` suggested by ``(x, y)``: a row is active at the side its
+        multiplier's sign says, or where it is tight and the sign does not object; ``weak`` the
+        ones found by the gap alone.  ``tight_only``: only rows tight at ``x`` (a feasible start)."""
+        l, u, eq = self.l, self.u, self.eq
+        Ax = self.A @ x
+        tol_y = SIGN_TOL * _scale(y)
+        gap = GAP_TOL * np.maximum(1.0, np.abs(Ax))
+        lower = ~eq & (l > -INF) & ((y < -tol_y) | ((Ax - l < gap) & (y <= 0)))
+        upper = ~eq & (u < INF) & ((y > tol_y) | ((u - Ax < gap) & (y >= 0)))
+        upper &= ~lower
+        if tight_only:
+            lower &= Ax - l < gap
+            upper &= u - Ax < gap
+        weak = (lower | upper) & (np.abs(y) <= tol_y)
+        return lower, upper, weak
+
+    def solve(self, lower, upper) -> _Face | str:
+        """The working set's KKT solution, or ``"singular"`` (dependent active constraints: a
+        residual even the pivoting LU leaves) or ``"failed"``."""
+        n, m, br, P, q, l, u = self.n, self.m, self.bound_rows, self.P, self.q, self.l, self.u
+        active = self.eq | lower | upper
+        bvals = np.where(lower | self.eq, l, u)
+        general = active.copy()
+        if br is None:
+            fixed = np.zeros(n, dtype=bool)
+        else:
+            general[br:br + n] = False
+            fixed = active[br:br + n]
+        free = np.flatnonzero(~fixed)
+        xs = np.zeros(n)
+        if fixed.any():
+            xs[fixed] = bvals[br:br + n][fixed]
+        ys = np.zeros(m)
+        Pxs = P @ xs
+        kkt = self.kkt
+        fact = kkt.factor(fixed, general[:br]) if kkt is not None else None
+        singular = False
+        if fact is not None:
+            rhs = np.concatenate([np.where(fixed, xs, -q - Pxs), np.where(general[:br], bvals[:br] - self.Ag @ xs, 0.0)])
+            sol, res = kkt.solve(fact, rhs)
+            if np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs):
+                xs[free] = sol[:n][free]
+                ys[:br] = sol[n:]
+            else:  # LDL' without pivoting was unstable here (the pivoting LU below instead), or the
+                # face is singular: a residual the refinement left at the size of the rhs is
+                # inconsistency, not instability (on the librating tether the LU then always
+                # confirmed it, at 30 ms a time)
+                singular = np.all(np.isfinite(sol)) and res > kkt.SINGULAR * _scale(rhs)
+                fact = None
+        if fact is None:
+            if singular:
+                return "singular"
+            idx = np.flatnonzero(general)
+            solved = self._lu_solve(idx, free, fixed, xs, Pxs, bvals)
+            if isinstance(solved, str):
+                return solved
+            xs[free] = solved[:free.size]
+            ys[idx] = solved[free.size:]
+        if fixed.any():  # the eliminated bounds' multipliers from stationarity P x + q + A'y = 0
+            ys[br + np.flatnonzero(fixed)] = -(P @ xs + q + self.A.T @ ys)[fixed]
+        return _Face(xs, ys, fact, lower, upper, active, fixed, general)
+
+    def _lu_solve(self, idx, free, fixed, xs, Pxs, bvals):
+        """The reduced KKT system by SuperLU (pivoting) with iterative refinement."""
+        Aw = self.A[idx]
+        Pf = self.P[free][:, free] if fixed.any() else self.P
+        Awf = Aw[:, free] if fixed.any() else Aw
+        nf, reg = free.size, self.reg
+        K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
+        K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
+        rhs = np.concatenate([-self.q[free] - Pxs[free], bvals[idx] - Aw @ xs])
+        try:
+            lu = splu(K)
+        except RuntimeError:
+            return "failed"
+        sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
+        if not np.all(np.isfinite(sol)):
+            return "failed"
+        return "singular" if res > SOLVE_TOL * _scale(rhs) else sol
+
+    def violations(self, face: _Face, tol_y: float):
+        """``(viol_lo, viol_hi, wrong_lo, wrong_hi, Ax, tol_p)``: inactive rows the face's point
+        violates, active ones whose multiplier has the wrong sign."""
+        Ax = self.A @ face.x
+        tol_p = GAP_TOL * np.maximum(1.0, np.abs(Ax))
+        viol_lo = ~face.active & (self.l > -INF) & (Ax < self.l - tol_p)
+        viol_hi = ~face.active & (self.u < INF) & (Ax > self.u + tol_p)
+        return viol_lo, viol_hi, face.lower & (face.y > tol_y), face.upper & (face.y < -tol_y), Ax, tol_p
+
+    def result(self, face: _Face, iterations: int) -> QPResult:
+        res = QPResult(face.x, face.y, "solved", iterations=iterations, polished=True,
+                       residual=qp_residual(self.P, self.q, self.A, self.l, self.u, face.x, face.y),
+                       info={"by": "active_set_polish"})
+        if face.fact is not None:
+            res.info["inertia_ok"] = self.kkt.inertia_ok()
+        return res
+
+    def first_blocking(self, x_from, p, rows):
         """``(step >= 0, row, at its lower bound)`` of the first of ``rows`` that ``x_from + step p``
         reaches (the ratio test); ``step`` is inf when none of them is in the way."""
-        Ap, Axf = A @ p, A @ x_from
+        Ap, Axf = self.A @ p, self.A @ x_from
+        l, u = self.l, self.u
         with np.errstate(divide="ignore", invalid="ignore"):
             r_lo = np.where(rows & (l > -INF) & (Ap < 0), (l - Axf) / Ap, np.inf)
             r_hi = np.where(rows & (u < INF) & (Ap > 0), (u - Axf) / Ap, np.inf)
@@ -259,199 +352,191 @@ def active_set_polish(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e
         step, j, at_lo = min((r_lo[j_lo], j_lo, True), (r_hi[j_hi], j_hi, False))
         return max(float(step), 0.0), j, at_lo
 
-    def release_direction(j, at_lower, fixed, general, fact):
+    def release_direction(self, j, at_lower, face: _Face):
         """The step ``d`` that moves row ``j`` (in the working set, at its lower bound or not) off
         its bound by one and keeps every other row of the working set, stationary for the QP's
-        curvature on that set (its minimiser where the reduced Hessian is positive definite):
-        the face's KKT system (QDLDL's factors ``fact``) with the unit change of row ``j`` on the
-        right-hand side; None where they do not solve it."""
+        curvature on that set: the face's KKT system (QDLDL's factors) with the unit change of
+        row ``j`` on the right-hand side; None where they do not solve it."""
+        n, br = self.n, self.bound_rows
         sign = 1.0 if at_lower else -1.0
         e = np.zeros(n)
-        rhs_rows = np.zeros(bound_rows)
-        if j >= bound_rows:  # a variable's bound: it moves by `sign`, the coupling goes right
-            e[j - bound_rows] = sign
+        rhs_rows = np.zeros(br)
+        if j >= br:  # a variable's bound: it moves by `sign`, the coupling goes right
+            e[j - br] = sign
         else:
             rhs_rows[j] = sign
-        rhs = np.concatenate([np.where(fixed, e, -(Pc @ e)), np.where(general[:bound_rows], rhs_rows - Ag @ e, 0.0)])
-        sol, res = kkt.solve(fact, rhs)
-        if not (np.all(np.isfinite(sol)) and res <= 1e-8 * _scale(rhs)):
+        rhs = np.concatenate([np.where(face.fixed, e, -(self.P @ e)),
+                              np.where(face.general[:br], rhs_rows - self.Ag @ e, 0.0)])
+        sol, res = self.kkt.solve(face.fact, rhs)
+        if not (np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs)):
             return None
-        return np.where(fixed, e, sol[:n])
+        return np.where(face.fixed, e, sol[:n])
 
-    def apply(lo, hi, add, add_lo, release):
-        lo, hi = lo.copy(), hi.copy()
-        lo[release] = hi[release] = False
-        lo[add[add_lo]] = True
-        hi[add[~add_lo]] = True
-        return lo, hi
-    Pc = sp.csc_matrix(P)
-    Ag = A[:bound_rows] if kkt is not None else None
-    if kkt is not None and not (bound_rows == kkt.m and m == kkt.m + n and kkt.load(Pc, Ag)):
-        kkt = None
-    seen = set()
-    singular_faces = 0
-    it, budget = -1, max_iter
-    while it + 1 < budget:
-        it += 1
-        key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
-        if key in seen and not primal:
-            # the primal-dual active-set iteration cycles (it does on degenerate QPs, here bounds
-            # with multipliers ~1e-7 whose release moves the variable by O(1)): switch to the
-            # primal active-set method from the last feasible point, with as many iterations again
+
+def _changed(lower, upper, add=(), add_lo=(), release=()):
+    """The working set with rows ``release`` left and ``add`` entered (at the lower bound where
+    ``add_lo``, else the upper)."""
+    lower, upper = lower.copy(), upper.copy()
+    release, add, add_lo = np.asarray(release, int), np.asarray(add, int), np.asarray(add_lo, bool)
+    lower[release] = upper[release] = False
+    lower[add[add_lo]] = True
+    upper[add[~add_lo]] = True
+    return lower, upper
+
+
+def _key(lower, upper) -> int:
+    return hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
+
+
+def primal_dual_active_set(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
+                           bound_rows: int | None = None, kkt: FaceKKT | None = None,
+                           max_singular: int | None = None) -> QPResult | None:
+    """The QP's exact solution from the active set ``(x, y)`` suggest, by primal-dual active-set
+    steps (Hintermüller, Ito & Kunisch 2002) until the multiplier signs and the inactive rows hold;
+    None when it does not settle within ``max_iter`` faces (see :class:`FaceSolver` for
+    ``bound_rows``, ``kkt``).
+
+    Safeguards: no more fixed variables than the active general rows leave free (the most violated
+    added first); a singular face backs off (first without the rows identified by the gap alone,
+    then with half the last additions), giving up at ``max_singular`` singular faces; a cycle
+    (which the iteration does on degenerate QPs: bounds with multipliers ~1e-7 whose release moves
+    the variable by O(1)) hands over to :func:`primal_active_set` from the last feasible face met.
+    """
+    fs = FaceSolver(P, q, A, l, u, reg=reg, bound_rows=bound_rows, kkt=kkt)
+    lower, upper, weak = fs.working_set(x, y)
+    tol_y = SIGN_TOL * _scale(y)
+    previous = None  # the last update: working set before it, rows it added (side), rows released
+    feasible_seen = None  # the last face whose point was feasible (x, lower, upper, released rows)
+    seen, singular_faces = set(), 0
+    for it in range(max_iter):
+        key = _key(lower, upper)
+        if key in seen:
             if feasible_seen is None:
                 return None
-            x_cur, lower, upper, release = feasible_seen
-            lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])
-            primal, budget = True, it + max_iter
-            key = hash(np.packbits(lower).tobytes() + np.packbits(upper).tobytes())
+            x_cur, lo, hi, release = feasible_seen
+            lo, hi = _changed(lo, hi, release=release[:1])
+            return _primal_iterations(fs, x_cur, lo, hi, tol_y, first=it, budget=it + max_iter)
         seen.add(key)
-        active = eq | lower | upper
-        bvals = np.where(lower | eq, l, u)
-        if bound_rows is None:
-            idx, fixed = np.flatnonzero(active), np.zeros(n, dtype=bool)
-        else:
-            general = active.copy()
-            general[bound_rows:bound_rows + n] = False
-            idx = np.flatnonzero(general)
-            fixed = active[bound_rows:bound_rows + n]
-        free = np.flatnonzero(~fixed)
-        xs = np.zeros(n)
-        if fixed.any():
-            xs[fixed] = bvals[bound_rows:bound_rows + n][fixed]
-        ys = np.zeros(m)
-        Pxs = Pc @ xs
-        fact = kkt.factor(fixed, general[:bound_rows]) if kkt is not None else None
-        singular = False
-        if fact is not None:
-            rhs = np.concatenate([np.where(fixed, xs, -q - Pxs),
-                                  np.where(general[:bound_rows], bvals[:bound_rows] - Ag @ xs, 0.0)])
-            sol, res = kkt.solve(fact, rhs)
-            scale_rhs = _scale(rhs)
-            if np.all(np.isfinite(sol)) and res <= 1e-8 * scale_rhs:
-                xs[free] = sol[:n][free]
-                ys[:bound_rows] = sol[n:]
-            else:  # LDL' without pivoting was unstable here (the pivoting LU below instead), or
-                # the face is singular: a residual the refinement left at the size of the rhs
-                # is inconsistency, not instability (on the librating tether the LU then always
-                # confirmed it, at 30 ms a time)
-                singular = np.all(np.isfinite(sol)) and res > kkt.SINGULAR * scale_rhs
-                fact = None
-        if fact is None:
-            nf = free.size
-            if not singular:
-                Aw = A[idx]
-                Pf = Pc[free][:, free] if fixed.any() else Pc
-                Awf = Aw[:, free] if fixed.any() else Aw
-                K = sp.bmat([[Pf + reg * sp.identity(nf), Awf.T], [Awf, -reg * sp.identity(idx.size)]], format="csc")
-                K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
-                rhs = np.concatenate([-q[free] - Pxs[free], bvals[idx] - Aw @ xs])
-                try:
-                    lu = splu(K)
-                except RuntimeError:
-                    return None
-                sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
-                if not np.all(np.isfinite(sol)):
-                    return None
-                singular = res > 1e-8 * _scale(rhs)
-            if singular:
-                # a residual even the pivoting LU leaves (or QDLDL's, see above): a (numerically)
-                # singular face, dependent active constraints.  Back off: without the constraints
-                # identified by the gap alone (first set), or with the first half of the last
-                # update's additions (general rows, then bounds most violated first); give up
-                # when nothing is left
-                # (in primal mode a dependent blocking constraint: no safe way back from there)
-                singular_faces += 1
-                if primal or singular_faces == max_singular:
-                    return None
-                if it == 0 and weak.any():
-                    lower, upper, weak = lower & ~weak, upper & ~weak, np.zeros_like(weak)
-                    continue
-                if previous is None or previous[2].size <= 1:
-                    return None
-                lo0, hi0, add, add_lo, release = previous
-                half = add.size // 2
-                previous = (lo0, hi0, add[:half], add_lo[:half], release)
-                lower, upper = apply(*previous)
+        face = fs.solve(lower, upper)
+        if face == "failed":
+            return None
+        if face == "singular":
+            singular_faces += 1
+            if singular_faces == max_singular:
+                return None
+            if it == 0 and weak.any():
+                lower, upper, weak = lower & ~weak, upper & ~weak, np.zeros_like(weak)
                 continue
-            xs[free] = sol[:nf]
-            ys[idx] = sol[nf:]
-        if fixed.any():  # the eliminated bounds' multipliers from stationarity P x + q + A'y = 0
-            ys[bound_rows + np.flatnonzero(fixed)] = -(Pc @ xs + q + A.T @ ys)[fixed]
-        Ax = A @ xs
-        tol_p = 1e-9 * np.maximum(1.0, np.abs(Ax))
-        viol_lo = ~active & (l > -INF) & (Ax < l - tol_p)
-        viol_hi = ~active & (u < INF) & (Ax > u + tol_p)
-        wrong_lo = lower & (ys > tol_y)
-        wrong_hi = upper & (ys < -tol_y)
-        if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
-            res = QPResult(xs, ys, "solved", iterations=it + 1, polished=True,
-                           residual=qp_residual(P, q, A, l, u, xs, ys), info={"by": "active_set_polish"})
-            if fact is not None:
-                res.info["inertia_ok"] = kkt.inertia_ok()
-            return res
-        release = np.flatnonzero(wrong_lo | wrong_hi)
-        release = release[np.argsort(-np.abs(ys[release]), kind="stable")]  # most wrong first
-        if primal:
-            p = xs - x_cur
-            Pp = Pc @ p
-            curvature = float(p @ Pp)
-            moved = float(np.max(np.abs(p), initial=0.0)) > 1e-7 * _scale(x_cur)
-            if moved and curvature <= -1e-12 * float(p @ p):
-                # negative curvature on the way to the face's stationary point: xs is a saddle,
-                # so go downhill along that line to the first constraint that blocks (N&W 2006,
-                # Sec. 16.8: the nonconvex primal active-set step)
-                if float((Pc @ x_cur + q) @ p) > 0:
-                    p = -p
-                step, j, at_lo = first_blocking(x_cur, p, ~active)
-                if not np.isfinite(step):
-                    return None
-                x_cur = x_cur + step * p
-                lower, upper = apply(lower, upper, np.array([j]), np.array([at_lo]), release[:0])
-                continue
-            if viol_lo.any() or viol_hi.any():  # step to the first constraint that blocks, and add it
-                step, j, at_lo = first_blocking(x_cur, p, viol_lo | viol_hi)
-                x_cur = x_cur + min(step, 1.0) * p
-                lower, upper = apply(lower, upper, np.array([j]), np.array([at_lo]), release[:0])
-            else:  # the face's minimiser is feasible: release the most wrong multiplier
-                x_cur = xs
-                j = int(release[0])
-                d = release_direction(j, bool(lower[j]), fixed, general, fact) if fact is not None else None
-                lower, upper = apply(lower, upper, release[:0], np.zeros(0, dtype=bool), release[:1])
-                slope = float((Pc @ x_cur + q) @ d) if d is not None else 0.0
-                if slope < 0:  # (it is -|y_j| but for rounding; otherwise the plain release)
-                    # along the direction that leaves row j and keeps the rest of the working set,
-                    # to the minimiser on that line or the first constraint in the way: where the
-                    # face without row j has no curvature (a control of an LP-like QP) its KKT
-                    # matrix is singular, and the constraint that blocks replaces row j (a pivot)
-                    curv = float(d @ (Pc @ d))
-                    t_min = -slope / curv if curv > 1e-12 * float(d @ d) else np.inf
-                    step, b, at_lo = first_blocking(x_cur, d, ~(eq | lower | upper))
-                    if not min(t_min, step) < np.inf:  # a descent line without end: unbounded
-                        return None
-                    x_cur = x_cur + min(t_min, step) * d
-                    if step < t_min:
-                        lower, upper = apply(lower, upper, np.array([b]), np.array([at_lo]), release[:0])
+            if previous is None or previous[2].size <= 1:
+                return None
+            lo0, hi0, add, add_lo, release = previous
+            half = add.size // 2
+            previous = (lo0, hi0, add[:half], add_lo[:half], release)
+            lower, upper = _changed(lo0, hi0, add[:half], add_lo[:half], release)
             continue
+        viol_lo, viol_hi, wrong_lo, wrong_hi, Ax, tol_p = fs.violations(face, tol_y)
+        if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
+            return fs.result(face, it + 1)
+        release = np.flatnonzero(wrong_lo | wrong_hi)
+        release = release[np.argsort(-np.abs(face.y[release]), kind="stable")]  # most wrong first
         if not (viol_lo.any() or viol_hi.any()):
-            feasible_seen = (xs.copy(), lower, upper, release)
-        lo0, hi0 = lower, upper
-        lower, upper = lower & ~wrong_lo, upper & ~wrong_hi
-        add = np.flatnonzero(viol_lo | viol_hi)
-        amount = np.where(viol_lo[add], l[add] - Ax[add], Ax[add] - u[add]) / tol_p[add]
-        add = add[np.argsort(-amount, kind="stable")]  # most violated first
-        if bound_rows is not None:
-            # no more fixed variables than the active general rows leave free (an over-determined
-            # face is singular): the most violated bounds first
-            is_bound = (add >= bound_rows) & (add < bound_rows + n)
-            room = n - int(np.sum((eq | lower | upper)[:bound_rows])) \
-                - int(np.sum((eq | lower | upper)[bound_rows:bound_rows + n]))  # variables fixed already
-            room -= int(np.sum(~is_bound & (add < bound_rows)))
-            bound_add = add[is_bound]
-            if bound_add.size > max(room, 0):
-                add = np.concatenate([add[~is_bound], bound_add[:max(room, 0)]])
-        previous = (lo0, hi0, add, viol_lo[add], release)
-        lower, upper = apply(*previous)
+            feasible_seen = (face.x.copy(), lower, upper, release)
+        add = _additions(fs, lower & ~wrong_lo, upper & ~wrong_hi, viol_lo, viol_hi, Ax, tol_p)
+        previous = (lower, upper, add, viol_lo[add], release)
+        lower, upper = _changed(lower, upper, add, viol_lo[add], release)
     return None
+
+
+def _additions(fs: FaceSolver, lower, upper, viol_lo, viol_hi, Ax, tol_p):
+    """The violated rows to add, most violated first, with no more variables fixed than the
+    active general rows leave free (an over-determined face is singular)."""
+    l, u, eq, n, br = fs.l, fs.u, fs.eq, fs.n, fs.bound_rows
+    add = np.flatnonzero(viol_lo | viol_hi)
+    amount = np.where(viol_lo[add], l[add] - Ax[add], Ax[add] - u[add]) / tol_p[add]
+    add = add[np.argsort(-amount, kind="stable")]
+    if br is None:
+        return add
+    is_bound = (add >= br) & (add < br + n)
+    room = n - int(np.sum((eq | lower | upper)[:br])) - int(np.sum((eq | lower | upper)[br:br + n]))
+    room -= int(np.sum(~is_bound & (add < br)))
+    bound_add = add[is_bound]
+    if bound_add.size > max(room, 0):
+        add = np.concatenate([add[~is_bound], bound_add[:max(room, 0)]])
+    return add
+
+
+def primal_active_set(P, q, A, l, u, x, y, *, max_iter: int = 8, reg: float = 1e-11,
+                      bound_rows: int | None = None, kkt: FaceKKT | None = None,
+                      max_singular: int | None = None) -> QPResult | None:
+    """The QP's solution by the primal active-set method (Nocedal & Wright 2006, Alg. 16.3) from
+    the feasible point ``x``, on the rows tight there that ``y``'s signs allow: a ratio test to the
+    first blocking row, one release (the most wrong multiplier) at a time; on a face without a
+    minimiser it follows the negative curvature to the first blocking row (N&W Sec. 16.8).  Its
+    release step moves along the direction that leaves the released row and keeps the others, to
+    the line's minimiser or the first row in the way, which then takes the released one's place
+    (a pivot), so a face without curvature (the controls of a bang-bang QP) is never factorised
+    (the inertia-controlling methods of Gill, Murray, Saunders & Wright, SIAM Review 33, 1991).
+    One working-set change per factorisation; None after ``max_iter`` or at a singular face
+    (``max_singular`` is accepted for a common signature: a singular face always ends it)."""
+    fs = FaceSolver(P, q, A, l, u, reg=reg, bound_rows=bound_rows, kkt=kkt)
+    lower, upper, _ = fs.working_set(x, y, tight_only=True)
+    return _primal_iterations(fs, x.copy(), lower, upper, SIGN_TOL * _scale(y), first=0, budget=max_iter)
+
+
+def _primal_iterations(fs: FaceSolver, x_cur, lower, upper, tol_y, first: int, budget: int):
+    """:func:`primal_active_set`'s loop from the feasible ``x_cur`` (iterations counted from
+    ``first`` up to ``budget``)."""
+    for it in range(first, budget):
+        face = fs.solve(lower, upper)
+        if isinstance(face, str):  # a dependent blocking row: no safe way back from there
+            return None
+        viol_lo, viol_hi, wrong_lo, wrong_hi, _, _ = fs.violations(face, tol_y)
+        if not (viol_lo.any() or viol_hi.any() or wrong_lo.any() or wrong_hi.any()):
+            return fs.result(face, it + 1)
+        release = np.flatnonzero(wrong_lo | wrong_hi)
+        release = release[np.argsort(-np.abs(face.y[release]), kind="stable")]  # most wrong first
+        p = face.x - x_cur
+        moved = float(np.max(np.abs(p), initial=0.0)) > 1e-7 * _scale(x_cur)
+        if moved and float(p @ (fs.P @ p)) <= -1e-12 * float(p @ p):
+            # negative curvature on the way to the face's stationary point (a saddle): downhill
+            # along that line to the first row that blocks
+            if float((fs.P @ x_cur + fs.q) @ p) > 0:
+                p = -p
+            step, j, at_lo = fs.first_blocking(x_cur, p, ~face.active)
+            if not np.isfinite(step):
+                return None
+            x_cur = x_cur + step * p
+            lower, upper = _changed(lower, upper, [j], [at_lo])
+        elif viol_lo.any() or viol_hi.any():  # step to the first row that blocks, and add it
+            step, j, at_lo = fs.first_blocking(x_cur, p, viol_lo | viol_hi)
+            x_cur = x_cur + min(step, 1.0) * p
+            lower, upper = _changed(lower, upper, [j], [at_lo])
+        else:  # the face's minimiser is feasible: release the most wrong multiplier
+            x_cur = face.x
+            lower, upper, x_cur = _release(fs, face, int(release[0]), lower, upper, x_cur)
+            if x_cur is None:
+                return None
+    return None
+
+
+def _release(fs: FaceSolver, face: _Face, j: int, lower, upper, x_cur):
+    """Release row ``j``; where the release direction is known and descends, move along it to the
+    line's minimiser or the first row in the way (which enters: a pivot).  ``x_cur`` None: the
+    descent line has no end (unbounded)."""
+    d = fs.release_direction(j, bool(lower[j]), face) if face.fact is not None else None
+    new_lower, new_upper = _changed(lower, upper, release=[j])
+    slope = float((fs.P @ x_cur + fs.q) @ d) if d is not None else 0.0
+    if slope >= 0:  # (it is -|y_j| but for rounding; otherwise the plain release)
+        return new_lower, new_upper, x_cur
+    curv = float(d @ (fs.P @ d))
+    t_min = -slope / curv if curv > 1e-12 * float(d @ d) else np.inf
+    step, b, at_lo = fs.first_blocking(x_cur, d, ~(fs.eq | new_lower | new_upper))
+    if not min(t_min, step) < np.inf:
+        return new_lower, new_upper, None
+    x_cur = x_cur + min(t_min, step) * d
+    if step < t_min:
+        new_lower, new_upper = _changed(new_lower, new_upper, [b], [at_lo])
+    return new_lower, new_upper, x_cur
 
 
 class OSQPBackend:

@@ -50,6 +50,51 @@ def _damped_bfgs(B, S, Y):
     return e.size
 
 
+def _nonlinear_supports(Jc, jr, jc, J_dependence) -> sp.csr_matrix:
+    """Each row's nonlinear variables: ``J[r, c]`` depends on ``z_d``  =>  ``d2 g_r / dz_c dz_d != 0``,
+    so ``c`` and ``d``; rows whose Jacobian is constant are linear and have none.  Without
+    ``J_dependence`` (rows: the Jacobian's nonzeros in CSC order; columns: what they depend on)
+    every variable of a row's support counts."""
+    if J_dependence is None:
+        pairs_r, pairs_c = jr, jc
+    else:
+        D = sp.csr_matrix(J_dependence)
+        nonconst = np.diff(D.indptr) > 0
+        pairs_r = np.concatenate([jr[nonconst], np.repeat(jr, np.diff(D.indptr))])
+        pairs_c = np.concatenate([jc[nonconst], D.indices])
+    N = sp.csr_matrix((np.ones(pairs_r.size), (pairs_r, pairs_c)), shape=Jc.shape)
+    N.sum_duplicates()
+    N.sort_indices()
+    return N
+
+
+def _constraint_elements(N: sp.csr_matrix):
+    """The constraints' elements: rows with identical nonlinear supports; ``(elements, the
+    element of each row or -1)``."""
+    supports: dict[bytes, list[int]] = {}
+    for r in range(N.shape[0]):
+        cols = N.indices[N.indptr[r]:N.indptr[r + 1]]
+        if cols.size:
+            supports.setdefault(cols.astype(np.int64).tobytes(), []).append(r)
+    elements = [np.frombuffer(key, dtype=np.int64) for key in supports]
+    row_element = np.full(N.shape[0], -1)
+    for e, rows in enumerate(supports.values()):
+        row_element[rows] = e
+    return elements, row_element
+
+
+def _objective_elements(Hf_pattern, n: int) -> list[np.ndarray]:
+    """The objective's elements: the blocks of its Hessian (``f`` is separable across them)."""
+    Hf = sp.csr_matrix(abs(sp.csc_matrix(Hf_pattern)))
+    Hf = Hf + Hf.T
+    if not Hf.nnz:
+        return []
+    _, label = connected_components(Hf, directed=False)
+    touched = np.zeros(n, dtype=bool)
+    touched[Hf.nonzero()[0]] = True
+    return [np.flatnonzero(label == c).astype(np.int64) for c in np.unique(label[touched])]
+
+
 class DenseBFGS:
     """One dense damped-BFGS matrix of size ``n`` (refused above ``limit`` variables)."""
 
@@ -89,61 +134,16 @@ class PartitionedBFGS:
         Jc.sort_indices()
         jr = Jc.indices
         jc = np.repeat(np.arange(Jc.shape[1]), np.diff(Jc.indptr))
-        # each row's nonlinear variables: J[r, c] depends on z_d  =>  d2 g_r / dz_c dz_d != 0, so
-        # c and d; rows whose Jacobian is constant are linear and have no element.  Without
-        # J_dependence (rows: the Jacobian's nonzeros in CSC order; columns: what they depend
-        # on) every variable of a row's support counts.
-        if J_dependence is None:
-            pairs_r, pairs_c = jr, jc
-        else:
-            D = sp.csr_matrix(J_dependence)
-            nonconst = np.diff(D.indptr) > 0
-            pairs_r = np.concatenate([jr[nonconst], np.repeat(jr, np.diff(D.indptr))])
-            pairs_c = np.concatenate([jc[nonconst], D.indices])
-        N = sp.csr_matrix((np.ones(pairs_r.size), (pairs_r, pairs_c)), shape=Jc.shape)
-        N.sum_duplicates()
-        N.sort_indices()
-        # elements of the constraints: rows with identical nonlinear supports
-        supports: dict[bytes, list[int]] = {}
-        for r in range(N.shape[0]):
-            cols = N.indices[N.indptr[r]:N.indptr[r + 1]]
-            if cols.size:
-                supports.setdefault(cols.astype(np.int64).tobytes(), []).append(r)
-        elements = [np.frombuffer(key, dtype=np.int64) for key in supports]
-        row_element = np.full(Jc.shape[0], -1)
-        for e, rows in enumerate(supports.values()):
-            row_element[rows] = e
-        # elements of the objective: the blocks of its Hessian (f is separable across them)
-        Hf = sp.csr_matrix(abs(sp.csc_matrix(Hf_pattern)))
-        Hf = Hf + Hf.T
+        elements, row_element = _constraint_elements(_nonlinear_supports(Jc, jr, jc, J_dependence))
         n_obj0 = len(elements)
-        if Hf.nnz:
-            _, label = connected_components(Hf, directed=False)
-            touched = np.zeros(n, dtype=bool)
-            touched[Hf.nonzero()[0]] = True
-            for c in np.unique(label[touched]):
-                elements.append(np.flatnonzero(label == c).astype(np.int64))
+        elements += _objective_elements(Hf_pattern, n)
         sizes = np.array([e.size for e in elements], dtype=int)
         if sizes.size and sizes.max() > self.MAX_ELEMENT:
             raise DefinitionError(
                 f"sqp option hessian='partitioned-bfgs': one element function couples {sizes.max()} variables "
                 f"(at most {self.MAX_ELEMENT}); the Lagrangian is not partially separable enough, use "
                 "hessian='exact'")
-        # size classes: elements of equal size are updated together, B[class] of shape (E, k, k);
-        # slots: the elements' variables, stacked class by class
-        self.classes = []
-        slot_start = np.zeros(sizes.size, dtype=np.int64)
-        offset = 0
-        for k in np.unique(sizes):
-            members = np.flatnonzero(sizes == k)
-            var = np.stack([elements[e] for e in members])
-            self.classes.append({"k": int(k), "members": members, "var": var, "B": None, "start": offset})
-            slot_start[members] = offset + k * np.arange(members.size)
-            offset += members.size * k
-        self.n_slots = offset
-        self.slot_var = np.empty(offset, dtype=np.int64)
-        for c in self.classes:
-            self.slot_var[c["start"]:c["start"] + c["var"].size] = c["var"].ravel()
+        slot_start = self._size_classes(elements, sizes)
         # (element, variable) -> slot, for every variable of every element
         ev_e = np.repeat(np.arange(sizes.size), sizes)
         ev_var = np.concatenate(elements + [np.zeros(0, dtype=np.int64)])
@@ -158,19 +158,40 @@ class PartitionedBFGS:
         self.J_keep = np.flatnonzero((je >= 0) & (ev_key[pos] == key)) if ev_key.size else np.zeros(0, dtype=int)
         self.J_row, self.J_slot = jr[self.J_keep], ev_slot[pos[self.J_keep]]
         self.obj_slots = ev_slot[ev_e >= n_obj0]
-        # the assembled matrix: every element's k x k block summed into one fixed CSC pattern
+        self._assembled_pattern()
+        self.elements = len(elements)
+        self.updates = 0
+        self.floor = 1e-8  # a small multiple of I: variables in no element still get curvature
+
+    def _size_classes(self, elements, sizes) -> np.ndarray:
+        """Elements of equal size are updated together, ``B[class]`` of shape ``(E, k, k)``; slots:
+        the elements' variables, stacked class by class.  Returns each element's first slot."""
+        self.classes = []
+        slot_start = np.zeros(sizes.size, dtype=np.int64)
+        offset = 0
+        for k in np.unique(sizes):
+            members = np.flatnonzero(sizes == k)
+            var = np.stack([elements[e] for e in members])
+            self.classes.append({"k": int(k), "members": members, "var": var, "B": None, "start": offset})
+            slot_start[members] = offset + k * np.arange(members.size)
+            offset += members.size * k
+        self.n_slots = offset
+        self.slot_var = np.empty(offset, dtype=np.int64)
+        for c in self.classes:
+            self.slot_var[c["start"]:c["start"] + c["var"].size] = c["var"].ravel()
+        return slot_start
+
+    def _assembled_pattern(self):
+        """The assembled matrix: every element's k x k block summed into one fixed CSC pattern."""
         rows, cols = [], []
         for c in self.classes:
             V = c["var"]
             rows.append(np.repeat(V, c["k"], axis=1).ravel())
             cols.append(np.tile(V, (1, c["k"])).ravel())
-        rows = np.concatenate(rows + [np.arange(n)])
-        cols = np.concatenate(cols + [np.arange(n)])
-        self.P_fixed = FixedPattern(sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n)))
+        rows = np.concatenate(rows + [np.arange(self.n)])
+        cols = np.concatenate(cols + [np.arange(self.n)])
+        self.P_fixed = FixedPattern(sp.csc_matrix((np.ones(rows.size), (rows, cols)), shape=(self.n, self.n)))
         self.entry_pos = self.P_fixed.positions(rows, cols)
-        self.elements = len(elements)
-        self.updates = 0
-        self.floor = 1e-8  # a small multiple of I: variables in no element still get curvature
 
     def pattern(self) -> sp.csc_matrix:
         return self.P_fixed.matrix(np.ones(self.P_fixed.nnz))

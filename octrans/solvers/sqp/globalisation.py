@@ -1,0 +1,180 @@
+"""Globalisation of the SQP step: a backtracking filter line search or the l1 merit function,
+each with its second-order correction against the Maratos effect (N&W Sec. 15.6)."""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from .barrier import NoBarrier
+from .iterate import Evaluator, Iterate
+from .steps import Step, StepComputer
+
+#: Armijo constant (N&W Eq. 3.4; W&B 2005: eta_phi = 1e-4)
+ETA = 1e-4
+#: the shortest step tried
+ALPHA_MIN = 1e-10
+#: backtracking factor
+BACKTRACK = 0.5
+#: filter margins and switching-condition exponents (Wächter & Biegler 2005, SIAM J. Optim. 16:
+#: gamma_theta = gamma_phi = 1e-5, s_theta = 1.1, s_phi = 2.3)
+GAMMA_THETA, GAMMA_F, S_THETA, S_F = 1e-5, 1e-5, 1.1, 2.3
+#: the filter's upper violation bound and its switching bound, from the violation at the start
+#: (W&B use 1e4 max(1, theta0); SQP steps are not damped by a barrier, so tighter: 10 max(0.1, theta0))
+THETA_MAX_FACTOR, THETA_MAX_FLOOR, THETA_MIN_FACTOR = 10.0, 0.1, 1e-4
+#: l1 penalty: nu >= |lam|_inf and the decrease condition of N&W Eq. 18.36 with rho = 0.5; a
+#: penalty above PENALTY_SLACK times what it needs comes back down by halves
+RHO_PENALTY, PENALTY_MARGIN, PENALTY_SLACK = 0.5, 1.1, 10.0
+
+
+@dataclass
+class Trial:
+    """An accepted trial point ``z + alpha d`` (or the corrected one) with its values."""
+
+    z: np.ndarray
+    f: float
+    g: np.ndarray
+    alpha: float
+
+
+def rounding(value: float) -> float:
+    """What the comparisons forgive: 10 eps max(1, |value|)."""
+    return 10 * np.finfo(float).eps * max(1.0, abs(value))
+
+
+class FilterSearch:
+    """Backtracking filter line search (Wächter & Biegler 2005, Alg. A): a trial point is
+    accepted if the filter accepts it and it decreases the violation ``theta`` or the objective
+    sufficiently (h-type: the filter grows), or, under the switching condition at an almost
+    feasible point, satisfies Armijo on the objective (f-type).  With the interior start the
+    objective is the barrier objective."""
+
+    penalty = 0.0
+
+    def __init__(self, ev: Evaluator, steps: StepComputer, stats: Counter, theta0: float, soc: bool):
+        self.ev, self.steps, self.stats, self.soc = ev, steps, stats, soc
+        self.theta_max = THETA_MAX_FACTOR * max(THETA_MAX_FLOOR, theta0)
+        self.theta_min = THETA_MIN_FACTOR * max(1.0, theta0)
+        self.filter: list[tuple[float, float]] = []
+
+    def reset(self):
+        """Forget the filter (the barrier parameter, so the objective, changed)."""
+        self.filter = []
+
+    def search(self, it: Iterate, step: Step, barrier: NoBarrier) -> tuple[Trial | None, float]:
+        """``(accepted trial or None, alpha_max)``: alpha_max the fraction to the boundary."""
+        theta = self.ev.violation(it.g)
+        f = it.f + barrier.value(it.z)
+        gd = float(step.data.q @ step.d)
+        tol = rounding(f)
+        alpha = alpha_max = barrier.fraction_to_boundary(it.z, step.d)
+        tried_soc = not self.soc
+        while alpha >= ALPHA_MIN:
+            zt = np.clip(it.z + alpha * step.d, self.ev.lbz, self.ev.ubz)
+            ft, gt = self.ev.values(zt)
+            kind, tht = self.judge(theta, f, zt, ft, gt, alpha, gd, tol, barrier)
+            if kind:
+                return self.accept(kind, theta, f, Trial(zt, ft, gt, alpha)), alpha_max
+            if alpha == alpha_max and not tried_soc and math.isfinite(tht) and tht >= theta and tht > 0:
+                tried_soc = True
+                trial = self.corrected(it, step, gt, theta, f, gd, tol, barrier)
+                if trial is not None:
+                    return trial, alpha_max
+            self.stats["backtracks"] += 1
+            alpha *= BACKTRACK
+        return None, alpha_max
+
+    def corrected(self, it, step, gt, theta, f, gd, tol, barrier) -> Trial | None:
+        soc = self.steps.correction(step, it.z, gt)
+        if soc is None:
+            return None
+        zs = np.clip(it.z + soc, self.ev.lbz, self.ev.ubz)
+        fs, gs = self.ev.values(zs)
+        kind, _ = self.judge(theta, f, zs, fs, gs, 1.0, gd, tol, barrier)
+        if not kind:
+            return None
+        self.stats["second_order_corrections"] += 1
+        return self.accept(kind, theta, f, Trial(zs, fs, gs, 1.0))
+
+    def accept(self, kind: str, theta: float, f: float, trial: Trial) -> Trial:
+        if kind == "h":
+            self.filter.append(((1 - GAMMA_THETA) * theta, f - GAMMA_F * theta))
+        return trial
+
+    def judge(self, theta, f, zt, ft, gt, alpha, gd, tol, barrier) -> tuple[str, float]:
+        """``("f" | "h" | "", trial violation)``: Armijo step, filter step or rejected."""
+        ftb = ft + barrier.value(zt)
+        if not (math.isfinite(ftb) and np.all(np.isfinite(gt))):
+            return "", math.inf
+        tht = self.ev.violation(gt)
+        if tht > self.theta_max or any(tht >= th_j and ftb >= f_j + tol for th_j, f_j in self.filter):
+            return "", tht
+        m = alpha * gd
+        switching = gd < 0 and (-m) ** S_F * alpha ** (1 - S_F) > theta ** S_THETA
+        if switching and theta <= self.theta_min:
+            return ("f" if ftb <= f + ETA * m + tol else ""), tht
+        if tht <= (1 - GAMMA_THETA) * theta or ftb <= f - GAMMA_F * theta + tol:
+            return "h", tht
+        return "", tht
+
+
+class MeritSearch:
+    """Armijo backtracking on the l1 merit ``f + nu |c|_1`` (N&W Alg. 18.3, penalty Eq. 18.36)."""
+
+    def __init__(self, ev: Evaluator, steps: StepComputer, stats: Counter, soc: bool):
+        self.ev, self.steps, self.stats, self.soc = ev, steps, stats, soc
+        self.penalty = 0.0
+
+    def reset(self):
+        """Forget the penalty (after a restoration)."""
+        self.penalty = 0.0
+
+    def update_penalty(self, it: Iterate, step: Step, viol: float, gd: float):
+        dPd = float(step.d @ (step.P @ step.d))
+        need = float(np.max(np.abs(step.y[:self.ev.m]), initial=0.0))
+        if viol > 0:
+            need = max(need, (gd + 0.5 * dPd) / ((1 - RHO_PENALTY) * viol))
+        if self.penalty < need:
+            self.penalty = PENALTY_MARGIN * need + 1e-8
+        elif not step.elastic and self.penalty > PENALTY_SLACK * need:
+            # let a penalty inflated by an early (e.g. elastic) phase come back down, slowly, so
+            # that it does not freeze the iteration by the Maratos effect later on
+            self.penalty = max(0.5 * self.penalty, PENALTY_MARGIN * need + 1e-8)
+
+    def search(self, it: Iterate, step: Step, barrier: NoBarrier) -> tuple[Trial | None, float]:
+        ev = self.ev
+        viol = ev.violation(it.g)
+        gd = float(it.grad @ step.d)
+        self.update_penalty(it, step, viol, gd)
+        nu = self.penalty
+        phi0 = it.f + nu * viol
+        D = min(gd - nu * viol, 0.0)
+        tol = rounding(phi0)
+        alpha, tried_soc = 1.0, not self.soc
+        while alpha >= ALPHA_MIN:
+            zt = np.clip(it.z + alpha * step.d, ev.lbz, ev.ubz)
+            ft, gt = ev.values(zt)
+            if math.isfinite(ft) and np.all(np.isfinite(gt)):
+                if ft + nu * ev.violation(gt) <= phi0 + ETA * alpha * D + tol:
+                    return Trial(zt, ft, gt, alpha), 1.0
+                if alpha == 1.0 and not tried_soc and viol + ev.violation(gt) > 0:
+                    tried_soc = True
+                    trial = self.corrected(it, step, gt, phi0 + ETA * D + tol)
+                    if trial is not None:
+                        return trial, 1.0
+            self.stats["backtracks"] += 1
+            alpha *= BACKTRACK
+        return None, 1.0
+
+    def corrected(self, it, step, gt, bound) -> Trial | None:
+        soc = self.steps.correction(step, it.z, gt)
+        if soc is None:
+            return None
+        zs = np.clip(it.z + soc, self.ev.lbz, self.ev.ubz)
+        fs, gs = self.ev.values(zs)
+        if not (math.isfinite(fs) and np.all(np.isfinite(gs)) and fs + self.penalty * self.ev.violation(gs) <= bound):
+            return None
+        self.stats["second_order_corrections"] += 1
+        return Trial(zs, fs, gs, 1.0)

@@ -1,0 +1,94 @@
+"""Hessian models of the SQP's QPs: the exact Lagrangian Hessian made positive definite, or a
+quasi-Newton approximation that is positive definite by construction."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..convexify import Convexifier, Modification, symmetric_from_upper
+from ..quasi_newton import DenseBFGS, PartitionedBFGS
+from .iterate import Evaluator, Iterate, csc_pattern
+
+#: a bound counts as active for the augmented-Lagrangian convexification within this relative gap
+ACTIVE_GAP = 1e-9
+
+
+class HessianFailed(Exception):
+    """NaN or inf in the Hessian, or no positive-definite modification found."""
+
+
+class ExactHessian:
+    """The exact Lagrangian Hessian (``exact``, for face steps) and its positive-definite
+    modification for OSQP (``convexified``: :mod:`..convexify`)."""
+
+    is_exact = True
+
+    def __init__(self, ev: Evaluator):
+        self.ev = ev
+        self.convexify = Convexifier(ev.H_pattern)
+        J_E = ev.J_pattern[np.flatnonzero(ev.eq)]
+        self.pattern = sp.triu(abs(symmetric_from_upper(ev.H_pattern)) + abs(J_E.T @ J_E) + sp.identity(ev.n)
+                               + self.convexify.block_pattern(), format="csc")
+        self.modifications = 0
+
+    def exact(self, it: Iterate) -> tuple[sp.csc_matrix, float]:
+        """The symmetric Hessian of the Lagrangian at ``it`` and its scale ``max(1, |H|_max)``."""
+        H = self.ev.hessian(it.z, it.lam_g)
+        if not np.all(np.isfinite(H.data)):
+            raise HessianFailed("NaN or inf in the Lagrangian Hessian")
+        H = symmetric_from_upper(H)
+        return H, max(float(abs(H).max()) if H.nnz else 0.0, 1.0)
+
+    def convexified(self, H, it: Iterate) -> tuple[sp.csc_matrix, Modification]:
+        """``H`` made positive definite, the augmented-Lagrangian rows being the equalities and
+        the variable bounds active at the current multipliers (constant on the QP's face)."""
+        ev = self.ev
+        with np.errstate(invalid="ignore"):
+            at_bound = (it.z <= ev.lbz + ACTIVE_GAP * (1 + np.abs(ev.lbz))) | \
+                       (it.z >= ev.ubz - ACTIVE_GAP * (1 + np.abs(ev.ubz)))
+        act = np.flatnonzero((it.lam_x != 0) & at_bound)
+        rows = [it.J[np.flatnonzero(ev.eq)]] if ev.eq.any() else []
+        if act.size:
+            rows.append(sp.csr_matrix((np.ones(act.size), (np.arange(act.size), act)), shape=(act.size, ev.n)))
+        J_E = sp.vstack(rows, format="csr") if rows else None
+        try:
+            P, mod = self.convexify(H, J_E)
+        except FloatingPointError as exc:
+            raise HessianFailed(str(exc)) from exc
+        mod.active_bounds = act
+        if mod.method != "none":
+            self.modifications += 1
+        return P, mod
+
+    def update(self, *args):
+        """Nothing to learn from a step."""
+
+
+class QuasiNewtonHessian:
+    """A damped BFGS matrix, dense or partitioned (:mod:`..quasi_newton`)."""
+
+    is_exact = False
+
+    def __init__(self, ev: Evaluator, kind: str, base_pattern: sp.csc_matrix):
+        if kind == "bfgs":
+            self.bfgs = DenseBFGS(ev.n)
+        else:
+            Hf = csc_pattern(ev.functions.hess_f_sparsity)
+            dep = csc_pattern(ev.functions.jac_g_dependence)
+            self.bfgs = PartitionedBFGS(ev.J_pattern, Hf, ev.n, J_dependence=dep)
+        self.pattern = sp.triu(base_pattern + sp.triu(self.bfgs.pattern()), format="csc")
+        self.modifications = 0
+
+    def exact(self, it: Iterate):
+        return None, 1.0
+
+    def convexified(self, H, it: Iterate):
+        return self.bfgs.matrix(), Modification("none")
+
+    def update(self, old: Iterate, new: Iterate):
+        self.bfgs.update(new.z - old.z, new.grad, old.grad, new.J, old.J, new.lam_g)
+
+
+def hessian_model(ev: Evaluator, kind: str) -> ExactHessian | QuasiNewtonHessian:
+    exact = ExactHessian(ev)
+    return exact if kind == "exact" else QuasiNewtonHessian(ev, kind, exact.pattern)

@@ -1,0 +1,296 @@
+"""The SQP step: the QP at an iterate, then (when it fails) a restoration phase or elastic mode.
+
+:meth:`StepComputer.compute` returns a :class:`Step`, a :class:`Restored` iterate (the
+restoration phase moved the point: start the iteration again there) or a :class:`Stop`."""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..convexify import Modification
+from ..qp import QPResult, primal_dual_active_set
+from .barrier import NoBarrier
+from .hessian import ExactHessian, HessianFailed, QuasiNewtonHessian
+from .iterate import Evaluator, Iterate
+from .qpsolve import QPSolver
+from .restoration import restore
+from .settings import SQPSettings
+from .trust import TrustBox
+
+#: QP multipliers beyond this (relative to |grad f|) mean an inconsistent linearisation
+Y_BIG = 1e6
+#: restoration phases per solve
+MAX_RESTORATIONS = 3
+#: the elastic weight starts at ELASTIC_WEIGHT |grad f| and grows by 10 to at most ELASTIC_WEIGHT_MAX
+ELASTIC_WEIGHT, ELASTIC_WEIGHT_MAX = 100.0, 1e8
+#: Byrd, Nocedal & Waltz (2008) steering: the step must achieve this share of the possible
+#: reduction of the linearised infeasibility, else the weight grows
+STEERING_SHARE = 0.1
+
+
+@dataclass
+class QPData:
+    """The QP at an iterate: ``min 1/2 d'P d + q'd`` s.t. ``l <= A d <= u`` (``A = [J; I]``),
+    ``lz <= d <= uz`` the variable bounds within the trust box and the fraction to the boundary."""
+
+    q: np.ndarray
+    A: sp.csc_matrix
+    l: np.ndarray
+    u: np.ndarray
+    lz: np.ndarray
+    uz: np.ndarray
+    eps: float  # the QP tolerance, tied to the KKT error (inexact SQP)
+    gmax: float  # max(1, |grad f|)
+    H: sp.csc_matrix | None = None  # the exact Hessian (+ barrier, + proximal term)
+    h_scale: float = 1.0
+
+    def with_step_bounds(self, lz, uz, m: int) -> QPData:
+        return QPData(self.q, self.A, np.concatenate([self.l[:m], lz]), np.concatenate([self.u[:m], uz]), lz, uz,
+                      self.eps, self.gmax, self.H, self.h_scale)
+
+
+@dataclass
+class Step:
+    """A QP step ``d`` with the QP's multipliers ``y`` (``[lam_g, lam_x]``)."""
+
+    d: np.ndarray
+    y: np.ndarray
+    qp: QPResult
+    P: sp.csc_matrix  # the QP's Hessian (convexified, or exact on a face step)
+    data: QPData
+    modification: Modification = field(default_factory=Modification)
+    #: the face step on the last QP's active set, without OSQP: P is the exact Hessian on that
+    #: face (not for OSQP, so its second-order correction is by the active-set method too)
+    direct: bool = False
+    elastic: bool = False
+
+    @property
+    def norm(self) -> float:
+        return float(np.max(np.abs(self.d), initial=0.0))
+
+
+@dataclass
+class Restored:
+    """The restoration phase moved the iterate."""
+
+    iterate: Iterate
+
+
+@dataclass
+class Stop:
+    """No step: the solve ends with this native status (and, for ``infeasible``, at ``iterate``)."""
+
+    status: str
+    iterate: Iterate | None = None
+
+
+class StepComputer:
+    """QP (face step on the last active set, else the convexified QP and face steps on its
+    active set) -> restoration -> elastic mode."""
+
+    def __init__(self, ev: Evaluator, s: SQPSettings, hessian: ExactHessian | QuasiNewtonHessian, stats: Counter):
+        self.ev, self.s, self.hessian, self.stats = ev, s, hessian, stats
+        self.qp = QPSolver(s, hessian.pattern, ev.J_pattern, stats)
+        self.face_steps = s.face_step and hessian.is_exact
+        self.y_last = None  # the last QP's multipliers: their active set seeds the next face step
+        self.d_last = None
+        self.skip_direct = False  # the last direct face step was rejected by the line search
+        self.restorations = 0
+        self.elastic_weight = ELASTIC_WEIGHT
+        self.elastic_streak = 0
+        self.hessian_time = 0.0
+
+    # -- the QP at an iterate ---------------------------------------------------------------
+    def qp_data(self, it: Iterate, barrier: NoBarrier, trust: TrustBox) -> QPData:
+        ev = self.ev
+        q = it.grad + barrier.gradient(it.z)
+        A = sp.vstack([it.J, sp.identity(ev.n)], format="csc")
+        lz, uz = barrier.step_bounds(it.z, np.maximum(ev.lbz - it.z, -trust.radius),
+                                     np.minimum(ev.ubz - it.z, trust.radius))
+        l = np.concatenate([ev.lbg - it.g, lz])
+        u = np.concatenate([ev.ubg - it.g, uz])
+        eps = float(np.clip(0.01 * it.kkt.max, 1e-10, 1e-4))
+        gmax = max(1.0, float(np.max(np.abs(it.grad), initial=0.0)))
+        return QPData(q, A, l, u, lz, uz, eps, gmax)
+
+    def compute(self, it: Iterate, barrier: NoBarrier, trust: TrustBox, t_start: float):
+        import time
+
+        t = time.perf_counter()
+        data = self.qp_data(it, barrier, trust)
+        try:
+            H, data.h_scale = self.hessian.exact(it)
+        except HessianFailed:
+            return Stop("hessian_failed")
+        if H is not None:
+            H = barrier.with_hessian(H, it.z)
+            data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
+        direct = self.direct_face_step(data)
+        if direct is not None:
+            self.hessian_time += time.perf_counter() - t
+            self.elastic_streak = 0
+            return direct
+        try:
+            P, mod = self.hessian.convexified(H, it)
+        except HessianFailed:
+            return Stop("hessian_failed")
+        P = P + trust.mu * sp.identity(self.ev.n, format="csc")
+        self.hessian_time += time.perf_counter() - t
+        step = self.convex_step(it, data, P, mod, barrier, trust)
+        if step.qp.ok and self.ymax(step.qp) <= Y_BIG * data.gmax:
+            self.elastic_streak = 0
+            return step
+        if self.ev.violation(it.g) > self.s.tol and self.restorations < MAX_RESTORATIONS \
+                and trust.radius >= min(1.0, trust.radius0):
+            self.log(f"restoration phase: QP {step.qp.status}, |y| = {self.ymax(step.qp):.1e}")
+            if barrier.on and self.s.fallback:  # plain SQP from the guess does better (SQP.solve)
+                return Stop("barrier_restoration")
+            outcome = self.restoration(it, barrier, t_start)
+            if outcome is not None:
+                return outcome
+        self.log(f"elastic mode: QP {step.qp.status}, |y| = {self.ymax(step.qp):.1e}")
+        if not self.s.elastic:
+            return Stop("qp_failed")
+        return self.elastic_step(it, data, P)
+
+    def direct_face_step(self, data: QPData) -> Step | None:
+        """The face step on the active set of the last QP, corrected by the polish with the exact
+        Hessian: where the active set settles this is the whole QP solve (no convexification)."""
+        if not (self.s.polish and self.face_steps and self.y_last is not None and not self.skip_direct):
+            return None
+        x0 = self.d_last if self.d_last is not None else np.zeros(self.ev.n)
+        qp = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, x0, self.y_last, data.h_scale, tries=1)
+        if qp is None:
+            return None
+        return Step(qp.x, qp.y, qp, data.H, data, direct=True)
+
+    def convex_step(self, it, data: QPData, P, mod: Modification, barrier, trust) -> Step:
+        """The QP with the convexified ``P`` by OSQP; with face steps, OSQP only proposes the
+        active set and the face step (primal-dual, else primal from the polished convexified
+        solution) solves the exact QP on it."""
+        y0 = np.concatenate([it.lam_g, it.lam_x])
+        face_first = self.face_steps and self.s.polish
+        qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=not face_first)
+        if face_first and qp.ok:
+            exact = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale)
+            if exact is None:
+                qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=True)
+                if qp.ok and qp.info.get("by") == "active_set_polish":
+                    # the convexified QP's solution, polished by ours (so feasible to 1e-9, not just
+                    # to OSQP's tolerance), starts the primal active-set method on the exact QP:
+                    # what still works where the primal-dual steps cycle
+                    exact = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
+                                              primal=True)
+            if exact is not None:  # (its line search and correction work with the convexified P)
+                return Step(exact.x, exact.y, exact, P, data, mod)
+        return Step(qp.x, qp.y, qp, P, data, mod)
+
+    def convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool) -> QPResult:
+        """The convexified QP (+ polish), with the multipliers of the unmodified QP."""
+        m = self.ev.m
+        res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish, bound_rows=m)
+        if barrier.on and ((not res.ok) or self.ymax(res) > Y_BIG * data.gmax):
+            # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
+            # barrier bounds to the barrier and the line search's fraction to the boundary
+            lz, uz = barrier.release_bounds(data.lz, data.uz, trust.radius)
+            released = data.with_step_bounds(lz, uz, m)
+            data.l, data.u, data.lz, data.uz = released.l, released.u, released.lz, released.uz
+            res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish,
+                                bound_rows=m)
+        if res.ok and mod.rho:
+            self.undo_rho(res, mod, it.J, data)
+        return res
+
+    def undo_rho(self, res: QPResult, mod: Modification, J, data: QPData):
+        """Multipliers of the unmodified QP from those of ``P + rho J_E'J_E`` (see :mod:`..convexify`)."""
+        m, eq, act = self.ev.m, self.ev.eq, mod.active_bounds
+        Jd = J @ res.x
+        res.y[:m][eq] += mod.rho * Jd[eq]
+        if act.size:  # the bound term is exact only where the bound stayed active
+            lz, uz = data.lz, data.uz
+            with np.errstate(invalid="ignore"):
+                still = (res.x[act] <= lz[act] + 1e-12 * (1 + abs(lz[act]))) | \
+                        (res.x[act] >= uz[act] - 1e-12 * (1 + abs(uz[act])))
+            res.y[m + act[still]] += mod.rho * res.x[act[still]]
+
+    @staticmethod
+    def ymax(res: QPResult) -> float:
+        return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
+
+    # -- when the QP fails ------------------------------------------------------------------
+    def restoration(self, it: Iterate, barrier: NoBarrier, t_start: float):
+        """A restoration phase from ``it``: a :class:`Restored` iterate, ``Stop("infeasible")``, or
+        None when it did not reduce the violation (elastic mode is next)."""
+        ev = self.ev
+        self.restorations += 1
+        self.stats["restoration_phases"] += 1
+        z, g, status = restore(ev, self.qp, it.z, it.g, self.s, t_start)
+        if status == "infeasible":
+            f, _ = ev.values(z)
+            return Stop("infeasible", ev.iterate(z, f, g, it.lam_g, it.lam_x))
+        if not ev.violation(g) < ev.violation(it.g):
+            return None
+        if barrier.on:
+            z = barrier.enter(z)
+            g = ev.values(z)[1]
+        f, _ = ev.values(z)
+        grad, J = ev.derivatives(z)
+        lam_g = ev.least_squares_multipliers(grad, J)
+        lam_x = barrier.bound_multipliers() if barrier.on else np.zeros(ev.n)
+        return Restored(ev.iterate(z, f, g, lam_g, lam_x))
+
+    def elastic_step(self, it: Iterate, data: QPData, P) -> Step | Stop:
+        """The l1-elastic QP's step, its weight steered (Byrd, Nocedal & Waltz 2008); ``infeasible``
+        where not even the feasibility QP can reduce the linearised violation."""
+        ev = self.ev
+        self.stats["elastic_iterations"] += 1
+        viol = ev.violation(it.g)
+        weight = self.elastic_weight * data.gmax
+        # how far the linearised violation can be reduced at all: within the bounds, not within
+        # the trust region (a small region must not make a problem look infeasible)
+        fres, _, _, lin_inf = self.qp.elastic(P, it.grad, it.J, ev.lbg - it.g, ev.ubg - it.g, ev.lbz - it.z,
+                                              ev.ubz - it.z, 1.0, feasibility_only=True)
+        if viol > self.s.tol and fres.ok and lin_inf >= (1 - 1e-6) * viol - 1e-12:
+            return Stop("infeasible")
+        qp, d, y, _ = self.qp.elastic(P, data.q, it.J, ev.lbg - it.g, ev.ubg - it.g, data.lz, data.uz, weight)
+        if not qp.ok:
+            return Stop("qp_failed")
+        qp.x, qp.y = d, y
+        lin_after = ev.violation(it.g + it.J @ d)
+        possible = viol - (lin_inf if fres.ok else 0.0)
+        if possible > 0 and viol - lin_after < STEERING_SHARE * possible and self.elastic_weight < ELASTIC_WEIGHT_MAX:
+            self.elastic_weight *= 10.0
+        self.elastic_streak += 1
+        return Step(d, y, qp, P, data, elastic=True)
+
+    # -- after the line search ---------------------------------------------------------------
+    def taken(self, step: Step, accepted: bool):
+        """Remember the step (its active set seeds the next face step)."""
+        self.y_last = step.y
+        self.skip_direct = not accepted and step.direct
+        if accepted:
+            self.d_last = step.d
+
+    def correction(self, step: Step, z, g_trial) -> np.ndarray | None:
+        """The second-order correction: the QP re-solved with the constraints re-linearised at
+        ``z + d`` (N&W Eq. 18.51)."""
+        ev, data = self.ev, step.data
+        Jd = data.A[:ev.m] @ step.d
+        l = np.concatenate([ev.lbg - g_trial + Jd, ev.lbz - z])
+        u = np.concatenate([ev.ubg - g_trial + Jd, ev.ubz - z])
+        if step.direct:  # P is the exact Hessian on the face: not for OSQP
+            res = primal_dual_active_set(step.P, data.q, data.A, l, u, step.d, step.y, max_iter=10, bound_rows=ev.m,
+                                         kkt=self.qp.face_kkt)
+            return res.x if res is not None else None
+        res = self.qp.solve(step.P, data.q, data.A, l, u, step.d, step.y, 1e-9, bound_rows=ev.m)
+        return res.x if res.ok and np.all(np.isfinite(res.x)) else None
+
+    def log(self, text: str):
+        if self.s.verbose:
+            import sys
+
+            print(f"       {text}", file=sys.stdout, flush=True)
