@@ -26,6 +26,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
+from ..sparse import FixedPattern
+
 
 @dataclass
 class Modification:
@@ -90,11 +92,25 @@ class Convexifier:
         if self.n and sizes.max() <= block_max:
             order = np.argsort(labels, kind="stable")
             self.blocks = np.split(order, np.cumsum(sizes)[:-1])
+            self._block_classes()
         self.delta = delta
         self.last_shift = 0.0
         self.last_rho = 0.0
         self.last_method = "none"
         self.calls_since_shift = 0
+
+    def _block_classes(self):
+        """Blocks of equal size, as ``(E, k)`` index arrays, and where each class's ``(E, k, k)``
+        entries sit in the values of the (dense-block) pattern: one gather and one batched
+        ``eigh`` per size instead of a loop over the blocks."""
+        self.block_fixed = FixedPattern(self.block_pattern())
+        sizes = np.array([b.size for b in self.blocks])
+        self.classes = []
+        for k in np.unique(sizes):
+            idx = np.stack([self.blocks[i] for i in np.flatnonzero(sizes == k)])  # (E, k)
+            rows = np.repeat(idx[:, :, None], k, axis=2)  # rows[e, i, j] = idx[e, i]
+            cols = np.repeat(idx[:, None, :], k, axis=1)  # cols[e, i, j] = idx[e, j]
+            self.classes.append(self.block_fixed.positions(rows.ravel(), cols.ravel()).reshape(idx.shape[0], k, k))
 
     def block_pattern(self) -> sp.csc_matrix:
         """Pattern of the dense diagonal blocks the block modification may fill (empty otherwise)."""
@@ -151,16 +167,16 @@ class Convexifier:
         raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
 
     def _blocks(self, H: sp.csc_matrix, delta: float):
-        Hd = H.tolil()
+        """Each block's eigenvalues below ``delta`` raised to ``max(delta, |lambda|)``."""
+        vals = self.block_fixed.values(H)
+        out = np.zeros_like(vals)
         clipped = 0
-        out = sp.lil_matrix(H.shape)
-        for idx in self.blocks:
-            B = H[idx][:, idx].toarray()
-            B = 0.5 * (B + B.T)
+        for pos in self.classes:
+            B = vals[pos]
+            B = 0.5 * (B + np.swapaxes(B, 1, 2))
             w, V = np.linalg.eigh(B)
             low = w < delta
             clipped += int(low.sum())
             w = np.where(low, np.maximum(delta, np.abs(w)), w)
-            out[np.ix_(idx, idx)] = (V * w) @ V.T
-        del Hd
-        return sp.csc_matrix(out), Modification("blocks" if clipped else "none", clipped=clipped)
+            out[pos] = np.einsum("eij,ej,ekj->eik", V, w, V)
+        return self.block_fixed.matrix(out), Modification("blocks" if clipped else "none", clipped=clipped)

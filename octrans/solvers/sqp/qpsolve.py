@@ -63,12 +63,16 @@ class QPSolver:
         return OSQPBackend(P_pattern, A_pattern, max_iter=self.s.qp_max_iter, polishing=polishing)
 
     def solve(self, P, q, A, l, u, x0, y0, eps, *, backend=None, polish: bool = True,
-              bound_rows: int | None = None) -> QPResult:
+              bound_rows: int | None = None, kkt: FaceKKT | None = None) -> QPResult:
         """OSQP then our polish.  With the polish on, OSQP only has to find the active set, so it
         starts at a loose tolerance and is tightened (warm-started) only if the polish fails —
         the inexact-SQP economy that makes first-order QP solvers usable here.  ``polish=False``:
-        OSQP proposes an active set for a face step (an even looser tolerance)."""
+        OSQP proposes an active set for a face step (an even looser tolerance).  The polish
+        factorises by QDLDL on ``kkt`` (default: the SQP QP's :class:`..qp.FaceKKT` when the
+        general rows are the constraints, ``bound_rows == m``)."""
         backend = backend or self.backend
+        if kkt is None and bound_rows == self.m:
+            kkt = self.face_kkt
         t = time.perf_counter()
         polish = self.s.polish and polish
         tol = eps if not self.s.polish else max(eps, POLISH_PROPOSAL_TOL if polish else FACE_PROPOSAL_TOL)
@@ -83,7 +87,7 @@ class QPSolver:
                 break
             self.stats["polish_attempts"] += 1
             pol = primal_dual_active_set(P, q, A, l, u, res.x, res.y, max_iter=POLISH_BUDGET, bound_rows=bound_rows,
-                                         kkt=self.face_kkt if bound_rows == self.m else None)
+                                         kkt=kkt)
             if pol is not None and pol.residual <= max(res.residual, 1e-9 * (1 + float(np.max(np.abs(q))))):
                 self.stats["polish_successes"] += 1
                 res = pol

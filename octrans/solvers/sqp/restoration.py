@@ -7,7 +7,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from ..qp import OSQPBackend
+from ..qp import FaceKKT, OSQPBackend
 from .iterate import Evaluator
 from .settings import SQPSettings
 
@@ -25,7 +25,7 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
     ``(z, g, status)``: "feasible", "infeasible" (a stationary point of the violation that is not
     feasible) or "stalled".  ``qp`` is the SQP's :class:`~.qpsolve.QPSolver` (OSQP + polish)."""
     mu, nu_gain = MU_START, 2.0
-    backend = None
+    backend = kkt = None
     eye = sp.identity(ev.n, format="csc")
     for it in range(MAX_STEPS):
         r = g - np.clip(g, ev.lbg, ev.ubg)
@@ -50,7 +50,12 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
         if backend is None:
             patt = sp.csc_matrix(abs(ev.J_pattern.T @ ev.J_pattern)) + eye
             backend = OSQPBackend(patt, eye, max_iter=s.qp_max_iter, polishing=False)
-        res = qp.solve(P, gradth, eye, ev.lbz - z, ev.ubz - z, None, None, 1e-10, backend=backend)
+            # a bound-constrained QP: the polish eliminates the variables at a bound and factorises
+            # the rest by QDLDL on one pattern (SuperLU of the bounds as rows: 0.1 s a face on the
+            # brachistochrone, separated HS, 200 nodes)
+            kkt = FaceKKT(patt, sp.csc_matrix((0, ev.n)))
+        res = qp.solve(P, gradth, eye, ev.lbz - z, ev.ubz - z, None, None, 1e-10, backend=backend, bound_rows=0,
+                       kkt=kkt)
         if not (res.ok and np.all(np.isfinite(res.x))):
             return z, g, "stalled"
         d = res.x
