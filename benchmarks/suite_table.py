@@ -44,8 +44,11 @@ def run_one(name: str, scheme: str, mesh_kw: dict[str, int], solver: str = "ipop
 
     from octrans import registry
 
+    solver, _, preset = solver.partition(":")  # "sqp:plain": the SQP's preset "plain"
     limit = registry.lookup("solver", solver).time_limit_option  # IPOPT max_wall_time, SQP time_limit
     options = {limit: float(time_limit)} if limit else {}
+    if preset:
+        options["preset"] = preset
     row: dict[str, Any] = {"problem": name, "scheme": scheme, "mesh": mesh_kw, "solver": solver}
     t0 = time.perf_counter()
     try:

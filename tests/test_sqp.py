@@ -696,3 +696,19 @@ def test_contradictory_options_raise_and_dependent_defaults_follow():
     assert not (bfgs.interior_start or bfgs.face_step or bfgs.fallback)
     assert SQP(preset="bang-bang", interior_start=False).config.face_step
     assert SQP(qp_solver="cvxpy", cvxpy_solver="CLARABEL").config.cvxpy_solver == "CLARABEL"
+
+
+@pytest.mark.parametrize("preset", ["plain", "bang-bang"])
+def test_rocket_car_leaves_the_infeasible_region_its_first_step_enters(preset):
+    """Minimum time x'' = u, |u| <= 1, from (1, 1) to rest (t_f* = 1 + sqrt(6), Bryson & Ho 1975):
+    the first full step goes to t_f = 0.1, where no trajectory reaches the origin.  The restoration
+    phase (l1 violation with a proximal term) walks back out, as IPOPT's does, and the SQP reaches
+    IPOPT's optimum; a Levenberg-Marquardt phase on the squared violation stopped at a spurious
+    stationary point there and the solve ended 'infeasible' on every scheme."""
+    p = oc.problem("rocket-car")
+    ip = oc.solve(p, "hermite-simpson", nodes=50, solver="ipopt")
+    sq = oc.solve(p, "hermite-simpson", nodes=50, solver="sqp", solver_options={"preset": preset})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.stats["restoration_phases"] >= 1
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+    assert sq.objective == pytest.approx(1 + np.sqrt(6), rel=2e-3)  # the discretisation's error at 50 nodes
