@@ -71,7 +71,9 @@ def _transcription(transcription, mesh: dict[str, Any]) -> Transcription:
     return cls(**given)
 
 
-def _solver(solver, options: dict[str, Any] | None) -> NLPSolver:
+def _solver(solver, options: dict[str, Any] | None, problem: Problem | None = None) -> NLPSolver:
+    """The solver, with the problem's :attr:`~octrans.problem.Problem.solver_defaults` for it under
+    the options given."""
     options = dict(options or {})
     if isinstance(solver, NLPSolver):
         if options:
@@ -83,7 +85,8 @@ def _solver(solver, options: dict[str, Any] | None) -> NLPSolver:
         cls = solver
     else:
         raise DefinitionTypeError(f"solver must be a name ({', '.join(solvers())}), an NLPSolver class or instance; got {solver!r}")
-    return cls(**options)
+    defaults = getattr(problem, "solver_defaults", {}).get(cls.name, {})
+    return cls(**{**defaults, **options})
 
 
 def solve(
@@ -159,7 +162,7 @@ def solve(
     options = dict(solver_options or {})
     if verbose:
         options.setdefault("verbose", True)
-    nlp_solver = _solver(solver, options)
+    nlp_solver = _solver(solver, options, problem)
     compile_mode = kernels.resolve_mode(compile)
     if tolerance is not None:
         _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes)

@@ -232,6 +232,9 @@ class Problem:
         self.known_optimum: float | None = None
         self.known_optimum_source = ""
         self._reports: list[Callable[[Any], Mapping[str, Any]]] = []
+        #: options a solver gets for this problem unless ``solver_options`` say otherwise, by solver
+        #: name (e.g. the tether's ``{"sqp": {"preset": "bang-bang"}}``)
+        self.solver_defaults: dict[str, dict[str, Any]] = {}
 
     # -- what a plugin reports about a solution ------------------------------------
     def add_report(self, fn: Callable[[Any], Mapping[str, Any]]) -> Callable[[Any], Mapping[str, Any]]:

@@ -28,16 +28,21 @@ def hs071(**options):
 HS071_X = np.array([1.0, 4.74299963, 3.82114998, 1.37940829])
 
 
+BANG = {"preset": "bang-bang"}
+
+
 @pytest.mark.parametrize("options", [{}, {"line_search": "l1"}, {"hessian": "bfgs"}, {"hessian": "partitioned-bfgs"},
-                                     {"qp_solver": "cvxpy"}, SQP.PLAIN, {"interior_start": False},
-                                     {"fallback": False}, {"face_step": False, "fallback": False},
-                                     {"polish": False}])
+                                     {"qp_solver": "cvxpy"}, BANG, {**BANG, "interior_start": False},
+                                     {**BANG, "fallback": False}, {**BANG, "face_step": False, "fallback": False},
+                                     {"polish": False}, {"face_step": True}])
 def test_hs071(options):
-    """HS071 from its standard start: the defaults fall back to the plain SQP (the interior start
-    needs a restoration there); with fallback=False the interior start goes through it."""
+    """HS071 from its standard start: the bang-bang preset falls back to the plain SQP (the
+    interior start needs a restoration there); with fallback=False the interior start goes through it."""
     res = SQP(**options).solve(hs071())
     if options.get("fallback") is False:
         assert "fallback" not in res.stats and res.stats["restoration_phases"] >= 1
+    if options == BANG:
+        assert "plain SQP" in res.stats["fallback"]
     assert res.status == oc.Status.OPTIMAL, res.message
     assert res.f == pytest.approx(17.0140173, rel=1e-7)
     np.testing.assert_allclose(res.z, HS071_X, rtol=1e-6)
@@ -392,18 +397,19 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
 def test_bang_bang_options_on_the_minimum_time_double_integrator(scheme):
     """Bang-bang, t_f* = 2 (analytic): the interior start + face steps (made to go through their
-    restoration, fallback=False) reach the same KKT point as the plain SQP, within the
-    discretisation error of 2, with residuals far below IPOPT's; the defaults fall back to the
-    plain SQP here (the guess needs a restoration) and say so."""
+    restoration, fallback=False) reach the same KKT point as the plain SQP (the default), within
+    the discretisation error of 2, with residuals far below IPOPT's; the bang-bang preset falls
+    back to the plain SQP here (the guess needs a restoration) and says so."""
     p = oc.problem("double-integrator")
-    plain = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options=SQP.PLAIN)
-    bang = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options={"fallback": False})
-    default = oc.solve(p, scheme, nodes=41, solver="sqp")
+    plain = oc.solve(p, scheme, nodes=41, solver="sqp")
+    bang = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options={"preset": "bang-bang", "fallback": False})
+    fallback = oc.solve(p, scheme, nodes=41, solver="sqp", solver_options={"preset": "bang-bang"})
     ip = oc.solve(p, scheme, nodes=41, solver="ipopt")
+    assert plain.stats["preset"] == "plain" and fallback.stats["preset"] == "bang-bang"
     assert "fallback" not in bang.stats and "fallback" not in plain.stats
-    assert "plain SQP" in default.stats["fallback"] and "fallback" in default.message
-    assert default.objective == pytest.approx(plain.objective, rel=1e-12)
-    assert len(default.stats["history"]["obj"]) == len(plain.stats["history"]["obj"])  # + none from attempt 1
+    assert "plain SQP" in fallback.stats["fallback"] and "fallback" in fallback.message
+    assert fallback.objective == pytest.approx(plain.objective, rel=1e-12)
+    assert len(fallback.stats["history"]["obj"]) == len(plain.stats["history"]["obj"])  # + none from attempt 1
     assert bang.success, bang.message
     assert bang.objective == pytest.approx(2.0, abs=2e-3)
     assert bang.objective == pytest.approx(plain.objective, rel=1e-10)
@@ -712,3 +718,16 @@ def test_rocket_car_leaves_the_infeasible_region_its_first_step_enters(preset):
     assert sq.stats["restoration_phases"] >= 1
     assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
     assert sq.objective == pytest.approx(1 + np.sqrt(6), rel=2e-3)  # the discretisation's error at 50 nodes
+
+
+def test_a_problem_recommends_solver_options_under_the_users():
+    """The tether asks for the SQP's bang-bang preset (Problem.solver_defaults); options given to
+    solve() win, and other problems get the SQP's own default."""
+    from octrans.api import _solver
+
+    tether = oc.problem("tether")
+    assert tether.solver_defaults == {"sqp": {"preset": "bang-bang"}}
+    assert _solver("sqp", {"max_iter": 3}, tether).config.preset == "bang-bang"
+    assert _solver("sqp", {"preset": "plain"}, tether).config.preset == "plain"
+    assert _solver("sqp", {}, oc.problem("brachistochrone")).config.preset == "plain"
+    assert _solver("ipopt", {}, tether).settings.get("preset") is None  # only the solver it names

@@ -112,6 +112,10 @@ def tether(
     else:
         p.minimize(p.final(a))
     p.tether_parameters = prm  # a0, n0 and the physical constants, for this plugin's figures
+    # the current enters linearly and sits on its bounds with ~32 switches (bang-bang, many nearby
+    # local optima): our SQP's interior start and face steps follow IPOPT's path to IPOPT's
+    # optimum, where the plain SQP takes 173-400 iterations to worse ones (docs/solvers.md)
+    p.solver_defaults["sqp"] = {"preset": "bang-bang"}
     p.add_report(lambda sol: tether_report(sol, prm))
     return p
 

@@ -188,6 +188,7 @@ class SQPRun:
             "history": self.log.history,
             "kkt": it.kkt.as_dict() if it.kkt is not None else None,
             "native_status": code,
+            "preset": self.s.preset,
         })
         return NLPResult(z=np.asarray(it.z, float), f=float(it.f), g=np.asarray(it.g, float),
                          lam_g=np.asarray(it.lam_g, float), lam_x=np.asarray(it.lam_x, float), status=status,

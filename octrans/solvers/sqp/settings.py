@@ -14,7 +14,8 @@ Presets (chosen by measurement; docs/solvers.md has the tables):
   defaults);
 - ``"bang-bang"``: the interior start with face steps and the fallback to the plain SQP
   (docs/solvers.md, items 7-9): for LP-like problems whose controls sit on their bounds with many
-  nearby local optima, such as the tether, where it follows IPOPT's path to IPOPT's optimum.
+  nearby local optima, such as the tether, where it follows IPOPT's path to IPOPT's optimum (the
+  tether plugin asks for it: :attr:`octrans.problem.Problem.solver_defaults`).
 """
 from __future__ import annotations
 
@@ -44,9 +45,11 @@ class SQPSettings:
     qp_solver: str = "osqp"
     #: the solver cvxpy uses (``qp_solver="cvxpy"`` only)
     cvxpy_solver: str | None = None
-    #: OSQP iterations per QP (the polish finishes the QP: brachistochrone 200 nodes 2.8 s against
-    #: 4.3 s with 20000)
-    qp_max_iter: int = 5000
+    #: OSQP iterations per QP: OSQP only proposes the active set, the polish finishes the QP.
+    #: Measured with the plain preset on 8 suite cells (brachistochrone, orbit raising, rocket car,
+    #: linear tangent, double integrator, Bryson-Denham; HS, trapezoidal, LGR, LGL, LG): 48.3 s in
+    #: all with 5000, 22.3 s with 1000, 39.1 s with 300; 100 leaves two cells infeasible
+    qp_max_iter: int = 1000
     #: our active-set polish of OSQP's solution (:mod:`..qp`)
     polish: bool = True
     second_order_correction: bool = True
@@ -144,7 +147,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     "plain": {},
     "bang-bang": {"interior_start": True, "face_step": True, "fallback": True},
 }
-DEFAULT_PRESET = "bang-bang"
+#: chosen on the published-problem suite (benchmarks/sqp_suite.py, docs/solvers.md): the interior
+#: start of "bang-bang" falls back to the plain SQP on every cell where it was measured, at up to
+#: twice the time
+DEFAULT_PRESET = "plain"
 
 OPTION_NAMES = tuple(f.name for f in fields(SQPSettings))
 DEFAULTS = {f.name: f.default for f in fields(SQPSettings)}
