@@ -103,24 +103,32 @@ class FixedPattern:
         """Indices into the pattern's values of the entries ``(rows[i], cols[i])`` (all in it)."""
         return np.searchsorted(self.keys, np.asarray(cols, np.int64) * self.shape[0] + np.asarray(rows, np.int64))
 
-    def values(self, M: sp.spmatrix) -> np.ndarray:
-        """Values of ``M`` in the pattern's order (entries outside the pattern are an error).
+    def values(self, M: sp.spmatrix, upper: bool = False) -> np.ndarray:
+        """Values of ``M`` in the pattern's order (entries outside the pattern are an error);
+        ``upper=True``: of ``M``'s upper triangle only (``M`` symmetric, the pattern upper).
 
         The positions are remembered for the last CSC or CSR structure seen: an SQP passes matrices of
         one structure every iteration, and then this is one scatter."""
         compressed = sp.issparse(M) and M.format in ("csc", "csr") and M.has_canonical_format
         if compressed and self._last is not None:
-            fmt, indptr, indices, pos = self._last
-            if fmt == M.format and np.array_equal(indptr, M.indptr) and np.array_equal(indices, M.indices):
-                return np.bincount(pos, weights=M.data, minlength=self.nnz)
+            fmt, indptr, indices, keep, pos, was_upper = self._last
+            if fmt == M.format and was_upper == upper and np.array_equal(indptr, M.indptr) \
+                    and np.array_equal(indices, M.indices):
+                return np.bincount(pos, weights=M.data[keep] if keep is not None else M.data, minlength=self.nnz)
         coo = sp.coo_matrix(M)
-        pos = np.minimum(self.positions(coo.row, coo.col), self.nnz - 1)
-        if coo.nnz and not np.all(self.keys[pos] == coo.col.astype(np.int64) * self.shape[0] + coo.row):
+        keep = None
+        if upper:  # coo_matrix of a canonical CSC/CSR keeps its storage order
+            keep = np.flatnonzero(coo.row <= coo.col)
+            rows, cols, data = coo.row[keep], coo.col[keep], coo.data[keep]
+        else:
+            rows, cols, data = coo.row, coo.col, coo.data
+        pos = np.minimum(self.positions(rows, cols), self.nnz - 1)
+        if rows.size and not np.all(self.keys[pos] == cols.astype(np.int64) * self.shape[0] + rows):
             raise ValueError("matrix has entries outside the fixed sparsity pattern")
-        if compressed:  # coo_matrix of a canonical CSC/CSR keeps its storage order
-            self._last = (M.format, M.indptr.copy(), M.indices.copy(), pos)
+        if compressed:
+            self._last = (M.format, M.indptr.copy(), M.indices.copy(), keep, pos, upper)
         out = np.zeros(self.nnz)
-        np.add.at(out, pos, coo.data)
+        np.add.at(out, pos, data)
         return out
 
     def matrix(self, values: np.ndarray) -> sp.csc_matrix:

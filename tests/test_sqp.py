@@ -731,3 +731,20 @@ def test_a_problem_recommends_solver_options_under_the_users():
     assert _solver("sqp", {"preset": "plain"}, tether).config.preset == "plain"
     assert _solver("sqp", {}, oc.problem("brachistochrone")).config.preset == "plain"
     assert _solver("ipopt", {}, tether).settings.get("preset") is None  # only the solver it names
+
+
+def test_positive_definiteness_from_the_ldl_inertia_matches_the_eigenvalues():
+    """QDLDL's D decides definiteness as the smallest eigenvalue does, on 200 random sparse
+    symmetric matrices of both kinds (and on the empty one)."""
+    rng = np.random.default_rng(0)
+    outcomes = set()
+    for _ in range(200):
+        n = int(rng.integers(1, 30))
+        A = rng.normal(size=(n, n))
+        M = A + A.T + rng.normal() * n * np.eye(n)
+        M[np.abs(M) < 0.5] = 0.0
+        M = (M + M.T) / 2
+        expected = bool(np.linalg.eigvalsh(M).min() > 0)
+        assert is_positive_definite(sp.csc_matrix(M)) == expected
+        outcomes.add(expected)
+    assert outcomes == {True, False} and is_positive_definite(sp.csc_matrix((0, 0)))

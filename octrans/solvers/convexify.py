@@ -14,8 +14,7 @@ Sec. 3.4 and 18.1; Wächter & Biegler 2006, Sec. 3.1 for the inertia-controlled 
 3. **A shift** ``+ tau I`` with ``tau`` increased by factors of 10 until positive definite,
    started from a fraction of the last successful shift.
 
-Positive definiteness is decided from the inertia of a symmetric LDL'-like factorisation
-(SuperLU with diagonal pivoting in symmetric mode: the signs of U's diagonal).
+Positive definiteness is decided from the inertia of an LDL' factorisation (QDLDL).
 """
 from __future__ import annotations
 
@@ -24,7 +23,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
-from scipy.sparse.linalg import splu
 
 from ..sparse import FixedPattern
 
@@ -53,26 +51,21 @@ class Modification:
         return ",".join(parts) or self.method
 
 
-def is_positive_definite(M: sp.spmatrix) -> bool | None:
-    """Whether symmetric ``M`` is positive definite; ``None`` if the test cannot decide."""
-    n = M.shape[0]
-    if n == 0:
+def is_positive_definite(M: sp.spmatrix) -> bool:
+    """Whether symmetric ``M`` is positive definite: its LDL' factorisation without pivoting
+    (QDLDL, AMD ordering) exists with ``D > 0`` (Sylvester's law of inertia); a zero pivot, which
+    QDLDL refuses, means it is not.  (A dense Cholesky of the 161 x 161 brachistochrone Hessian took
+    12 ms a call on the shared 2-core machine, the threaded BLAS waiting for a busy core; QDLDL
+    takes microseconds.)"""
+    import qdldl
+
+    if M.shape[0] == 0:
         return True
-    if n <= 400:
-        try:
-            np.linalg.cholesky(M.toarray() if sp.issparse(M) else M)
-            return True
-        except np.linalg.LinAlgError:
-            return False
     try:
-        lu = splu(sp.csc_matrix(M), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
-    except RuntimeError:  # exactly singular
+        D = qdldl.Solver(sp.triu(sp.csc_matrix(M), format="csc"), upper=True).factors()[1]
+    except (RuntimeError, ValueError):
         return False
-    if not np.array_equal(lu.perm_r, lu.perm_c):
-        return None
-    d = lu.U.diagonal()
-    return bool(np.all(d > 0) and np.all(np.isfinite(d)))
+    return bool(np.all(np.isfinite(D)) and np.all(D > 0))
 
 
 def symmetric_from_upper(U: sp.spmatrix) -> sp.csc_matrix:

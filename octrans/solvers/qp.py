@@ -119,7 +119,7 @@ class FaceKKT:
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
         try:
-            Pv = self.P_fixed.values(sp.triu(P, format="csc"))
+            Pv = self.P_fixed.values(P, upper=True)
             Av = self.A_fixed.values(A_g)
         except ValueError:
             return False
@@ -134,15 +134,16 @@ class FaceKKT:
         import qdldl
 
         data = self.values.copy()
-        data[self.var_entries[fixed].indices] = 0.0
-        data[self.row_entries[~active].indices] = 0.0
+        data[_row_indices(self.var_entries, fixed)] = 0.0
+        data[_row_indices(self.row_entries, ~active)] = 0.0
         data[self.pos_Pdiag[fixed]] = 1.0
         data[self.pos_D] = np.where(active, 0.0, -1.0)
+        # the regularisation, and what the exact K0 differs by: K0 = U + U' - diag(U) - diag(reg)
+        reg = np.zeros(self.n + self.m)
+        reg[np.flatnonzero(~fixed)] = self.reg
+        reg[self.n + np.flatnonzero(active)] = -self.reg_dual
+        data[self.pos_diag] += reg
         N = self.n + self.m
-        U0 = sp.csc_matrix((data.copy(), self.indices, self.indptr), shape=(N, N))  # exact K0's upper part
-        free = np.flatnonzero(~fixed)
-        data[self.pos_Pdiag[free]] += self.reg
-        data[self.pos_D[active]] = -self.reg_dual
         U = sp.csc_matrix((data, self.indices, self.indptr), shape=(N, N))
         try:
             if self.solver is None:
@@ -154,7 +155,7 @@ class FaceKKT:
             return None
         self.factorisations += 1
         self._inertia = None
-        return U0
+        return U, U.data[self.pos_diag] + reg
 
     def inertia_ok(self) -> bool:
         """Whether the last factorisation has the inertia ``(n, m, 0)`` (signs of ``D``), read
@@ -167,13 +168,25 @@ class FaceKKT:
     def solve(self, face, rhs):
         """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
         returns the iterate of least residual and that residual (max norm)."""
-        U0 = face
-        UT, d0 = U0.T, U0.data[self.pos_diag]  # the transpose a CSR view, no copy
+        U, diagonal = face
+        UT = U.T  # a CSR view, no copy
 
         def K0(v):
-            return U0 @ v + UT @ v - d0 * v
+            return U @ v + UT @ v - diagonal * v
 
         return refine(self.solver.solve, K0, rhs, steps=5)
+
+
+def _row_indices(M: sp.csr_matrix, rows: np.ndarray) -> np.ndarray:
+    """The column indices of the rows of CSR ``M`` where the boolean ``rows`` holds, without
+    building the row slice (a gather over ``indptr``)."""
+    which = np.flatnonzero(rows)
+    starts, ends = M.indptr[which], M.indptr[which + 1]
+    lengths = ends - starts
+    if not lengths.sum():
+        return np.zeros(0, dtype=M.indices.dtype)
+    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+    return M.indices[offsets + np.arange(lengths.sum())]
 
 
 def _scale(v: np.ndarray) -> float:
@@ -556,7 +569,7 @@ class OSQPBackend:
     def solve(self, P, q, A, l, u, *, x0=None, y0=None, eps: float = 1e-6) -> QPResult:
         import osqp
 
-        Px = self.P_fixed.values(sp.triu(P, format="csc"))
+        Px = self.P_fixed.values(P, upper=True)
         Ax = self.A_fixed.values(A)
         l, u = np.clip(l, -INF, INF), np.clip(u, -INF, INF)
         if self.solver is None:

@@ -36,7 +36,7 @@ class ExactHessian:
         H = self.ev.hessian(it.z, it.lam_g)
         if not np.all(np.isfinite(H.data)):
             raise HessianFailed("NaN or inf in the Lagrangian Hessian")
-        H = symmetric_from_upper(H)
+        H = self.ev.symmetric(H)
         return H, max(float(abs(H).max()) if H.nnz else 0.0, 1.0)
 
     def convexified(self, H, it: Iterate) -> tuple[sp.csc_matrix, Modification]:

@@ -35,6 +35,21 @@ class Evaluator:
         self.H_pattern = csc_pattern(fn.hess_sparsity)
         self.time = 0.0
         self.count = 0
+        self._A_layout = _stacked_with_identity(self.J_pattern)
+        self._H_layout = _symmetric_layout(self.H_pattern)
+
+    def qp_rows(self, J: sp.csc_matrix) -> sp.csc_matrix:
+        """``[J; I]``: the QP's constraint rows (the linearised constraints, then the variable
+        bounds), assembled on a layout computed once (``J`` has the Jacobian's pattern)."""
+        indices, indptr, pos_J, pos_I = self._A_layout
+        data = np.ones(indices.size)
+        data[pos_J] = J.data
+        return sp.csc_matrix((data, indices, indptr), shape=(self.m + self.n, self.n))
+
+    def symmetric(self, upper: sp.csc_matrix) -> sp.csc_matrix:
+        """The symmetric matrix whose upper triangle ``upper`` (the Hessian's pattern) is."""
+        indices, indptr, source = self._H_layout
+        return sp.csc_matrix((upper.data[source], indices, indptr), shape=upper.shape)
 
     def values(self, z) -> tuple[float, np.ndarray]:
         """``(f, g)`` at ``z``; NaN where the evaluation fails."""
@@ -84,6 +99,34 @@ class Evaluator:
         except RuntimeError:
             return np.zeros(self.m)
         return lam if np.all(np.isfinite(lam)) else np.zeros(self.m)
+
+
+def _stacked_with_identity(J: sp.csc_matrix):
+    """The CSC layout of ``[J; I]`` (``indices, indptr``) and where ``J``'s and ``I``'s entries go."""
+    m, n = J.shape
+    J = sp.csc_matrix(J)
+    counts = np.diff(J.indptr) + 1
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    pos_I = indptr[1:] - 1  # each column's identity entry comes last (row m + c)
+    pos_J = np.delete(np.arange(indptr[-1]), pos_I)
+    indices = np.empty(indptr[-1], dtype=np.int32)
+    indices[pos_J] = J.indices
+    indices[pos_I] = m + np.arange(n)
+    return indices, indptr, pos_J, pos_I
+
+
+def _symmetric_layout(U: sp.csc_matrix):
+    """The CSC layout of the symmetric matrix with upper triangle ``U`` and, for each of its
+    entries, the entry of ``U`` it takes its value from."""
+    U = sp.csc_matrix(U)
+    rows = U.indices
+    cols = np.repeat(np.arange(U.shape[1]), np.diff(U.indptr))
+    k = np.arange(rows.size)
+    off = rows != cols
+    full = sp.csc_matrix((np.concatenate([k, k[off]]) + 1.0, (np.concatenate([rows, cols[off]]),
+                                                              np.concatenate([cols, rows[off]]))), shape=U.shape)
+    full.sort_indices()
+    return full.indices, full.indptr, full.data.astype(np.int64) - 1
 
 
 @dataclass(frozen=True)

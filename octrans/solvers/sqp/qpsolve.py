@@ -147,11 +147,15 @@ class QPSolver:
 
     def elastic(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False):
         """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``, weight
-        ``nu`` on ``p + r`` (Gill, Murray & Saunders 2005).  ``(result, d, y, slack)``."""
+        ``nu`` on ``p + r`` (Gill, Murray & Saunders 2005).  ``(result, d, y, slack)``.
+
+        Its rows are ``[J, -I, I]`` and then the identity on all ``n + 2m`` variables (their
+        bounds), so the polish eliminates the variables at a bound and factorises by QDLDL on one
+        pattern, as for the SQP's own QP."""
         n, m = self.n, self.m
         I_m = sp.identity(m, format="csc")
-        A_el = sp.bmat([[J, -I_m, I_m], [sp.identity(n), None, None], [None, I_m, None], [None, None, I_m]],
-                       format="csc")
+        rows = sp.hstack([J, -I_m, I_m], format="csc")
+        A_el = sp.vstack([rows, sp.identity(n + 2 * m)], format="csc")
         small = 1e-8 * max(1.0, float(abs(P).max()) if P.nnz else 1.0)
         Pd = small * sp.identity(n) if feasibility_only else P
         P_el = sp.block_diag([Pd, small * sp.identity(2 * m)], format="csc")
@@ -159,11 +163,13 @@ class QPSolver:
         l_el = np.concatenate([l, lz, np.zeros(2 * m)])
         u_el = np.concatenate([u, uz, np.full(2 * m, INF)])
         if self.elastic_backend is None:
-            patt_A = sp.bmat([[self.J_pattern, -I_m, I_m], [sp.identity(n), None, None], [None, I_m, None],
-                              [None, None, I_m]], format="csc")
+            patt_rows = sp.hstack([self.J_pattern, I_m, I_m], format="csc")
+            patt_A = sp.vstack([patt_rows, sp.identity(n + 2 * m)], format="csc")
             patt_P = sp.block_diag([self.P_pattern, sp.identity(2 * m)], format="csc")
             self.elastic_backend = self._backend(patt_P, patt_A)
-        res = self.solve(P_el, q_el, A_el, l_el, u_el, None, None, 1e-9, backend=self.elastic_backend)
+            self.elastic_kkt = FaceKKT(patt_P, patt_rows)
+        res = self.solve(P_el, q_el, A_el, l_el, u_el, None, None, 1e-9, backend=self.elastic_backend, bound_rows=m,
+                         kkt=self.elastic_kkt)
         d = res.x[:n]
         slack = float(np.sum(res.x[n:])) if np.all(np.isfinite(res.x)) else math.inf
         y = np.concatenate([res.y[:m], res.y[m:m + n]]) if np.all(np.isfinite(res.y)) else np.full(m + n, np.nan)

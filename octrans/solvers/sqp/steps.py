@@ -108,7 +108,7 @@ class StepComputer:
     def qp_data(self, it: Iterate, barrier: NoBarrier, trust: TrustBox) -> QPData:
         ev = self.ev
         q = it.grad + barrier.gradient(it.z)
-        A = sp.vstack([it.J, sp.identity(ev.n)], format="csc")
+        A = ev.qp_rows(it.J)
         lz, uz = barrier.step_bounds(it.z, np.maximum(ev.lbz - it.z, -trust.radius),
                                      np.minimum(ev.ubz - it.z, trust.radius))
         l = np.concatenate([ev.lbg - it.g, lz])
@@ -128,7 +128,8 @@ class StepComputer:
             return Stop("hessian_failed")
         if H is not None:
             H = barrier.with_hessian(H, it.z)
-            data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
+            if self.face_steps:
+                data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
