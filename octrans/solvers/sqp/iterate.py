@@ -41,7 +41,7 @@ class Evaluator:
     def qp_rows(self, J: sp.csc_matrix) -> sp.csc_matrix:
         """``[J; I]``: the QP's constraint rows (the linearised constraints, then the variable
         bounds), assembled on a layout computed once (``J`` has the Jacobian's pattern)."""
-        indices, indptr, pos_J, pos_I = self._A_layout
+        indices, indptr, pos_J, _ = self._A_layout
         data = np.ones(indices.size)
         data[pos_J] = J.data
         return sp.csc_matrix((data, indices, indptr), shape=(self.m + self.n, self.n))
