@@ -25,6 +25,10 @@ from .trust import TrustBox
 Y_BIG = 1e6
 #: restoration phases per solve
 MAX_RESTORATIONS = 3
+#: a QP that fails in a small trust box is left to elastic mode (the box may be what makes it
+#: inconsistent), but after this many elastic steps in a row to a restoration phase
+#: (hypersensitive, HS 200 nodes: 100 elastic steps with |y| ~ 1e15, then "infeasible")
+ELASTIC_PATIENCE = 10
 #: the elastic weight starts at ELASTIC_WEIGHT |grad f| and grows by 10 to at most ELASTIC_WEIGHT_MAX
 ELASTIC_WEIGHT, ELASTIC_WEIGHT_MAX = 100.0, 1e8
 #: Byrd, Nocedal & Waltz (2008) steering: the step must achieve this share of the possible
@@ -146,7 +150,7 @@ class StepComputer:
             self.elastic_streak = 0
             return step
         if self.ev.violation(it.g) > self.s.tol and self.restorations < MAX_RESTORATIONS \
-                and trust.radius >= min(1.0, trust.radius0):
+                and (trust.radius >= min(1.0, trust.radius0) or self.elastic_streak >= ELASTIC_PATIENCE):
             self.log(f"restoration phase: QP {step.qp.status}, |y| = {self.ymax(step.qp):.1e}")
             if barrier.on and self.s.fallback:  # plain SQP from the guess does better (SQP.solve)
                 return Stop("barrier_restoration")
@@ -156,7 +160,14 @@ class StepComputer:
         self.log(f"elastic mode: QP {step.qp.status}, |y| = {self.ymax(step.qp):.1e}")
         if not self.s.elastic:
             return Stop("qp_failed")
-        return self.elastic_step(it, data, P)
+        outcome = self.elastic_step(it, data, P)
+        if isinstance(outcome, Stop) and outcome.status == "infeasible" and self.restorations < MAX_RESTORATIONS \
+                and not (barrier.on and self.s.fallback):
+            # the linearisation cannot reduce the violation here: a restoration phase decides
+            # (a small trust box kept it from running above; hypersensitive, HS 200 nodes: it
+            # reaches a feasible point where elastic mode had ended 'infeasible')
+            return self.restoration(it, barrier, t_start) or outcome
+        return outcome
 
     def direct_face_step(self, data: QPData) -> Step | None:
         """The face step on the active set of the last QP, corrected by the polish with the exact
