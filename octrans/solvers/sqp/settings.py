@@ -145,7 +145,9 @@ def _requirements(s: SQPSettings) -> dict[str, str]:
 #: named starting points for the options (cvxpy's ``"knitro_sqp"`` pattern), chosen by measurement
 PRESETS: dict[str, dict[str, Any]] = {
     "plain": {},
-    "bang-bang": {"interior_start": True, "face_step": True, "fallback": True},
+    # qp_max_iter: OSQP's cap as the tether was tuned with (librating, 800 nodes: with 1000 the
+    # QPs end inaccurate, the polish fails more often and the solve takes 292 iterations, 637 s)
+    "bang-bang": {"interior_start": True, "face_step": True, "fallback": True, "qp_max_iter": 5000},
 }
 #: chosen on the published-problem suite (benchmarks/sqp_suite.py, docs/solvers.md): the interior
 #: start of "bang-bang" falls back to the plain SQP on every cell where it was measured, at up to
