@@ -5,6 +5,8 @@ restoration phase moved the point: start the iteration again there) or a :class:
 from __future__ import annotations
 
 import math
+import sys
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -122,8 +124,7 @@ class StepComputer:
         return QPData(q, A, l, u, lz, uz, eps, gmax)
 
     def compute(self, it: Iterate, barrier: NoBarrier, trust: TrustBox, t_start: float):
-        import time
-
+        """The step at ``it``: a :class:`Step`, a :class:`Restored` iterate or a :class:`Stop`."""
         t = time.perf_counter()
         data = self.qp_data(it, barrier, trust)
         try:
@@ -303,6 +304,4 @@ class StepComputer:
 
     def log(self, text: str):
         if self.s.verbose:
-            import sys
-
             print(f"       {text}", file=sys.stdout, flush=True)
