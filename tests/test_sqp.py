@@ -748,3 +748,17 @@ def test_positive_definiteness_from_the_ldl_inertia_matches_the_eigenvalues():
         assert is_positive_definite(sp.csc_matrix(M)) == expected
         outcomes.add(expected)
     assert outcomes == {True, False} and is_positive_definite(sp.csc_matrix((0, 0)))
+
+
+def test_hypersensitive_needs_the_inertia_corrected_kkt_step():
+    """The hypersensitive problem with t_f = 1e4 (Rao & Mease 2000; the standard hard case), HS
+    200 nodes: far from the solution the reduced Hessian is indefinite, H + rho J'J cannot be made
+    positive definite, and the shift it then needs (tau ~ 1e6) made the SQP crawl to max_iter.
+    The KKT step on OSQP's face with the smallest inertia-correcting delta (IPOPT's correction)
+    reaches IPOPT's optimum."""
+    p = oc.problem("hypersensitive")
+    ip = oc.solve(p, "hermite-simpson", nodes=200, solver="ipopt")
+    sq = oc.solve(p, "hermite-simpson", nodes=200, solver="sqp")
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+    assert sq.stats["face_steps"] >= 1  # the inertia-corrected steps

@@ -101,7 +101,8 @@ class QPSolver:
         self.time += time.perf_counter() - t
         return res
 
-    def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3, primal: bool = False) -> QPResult | None:
+    def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3, primal: bool = False,
+                  delta_max: float | None = None) -> QPResult | None:
         """The QP step on the active set ``(x0, y0)`` suggests, with the exact Hessian.
 
         The convexified ``P`` that OSQP needs damps the step on the QP's face; once OSQP (with
@@ -121,7 +122,7 @@ class QPSolver:
         kind = "primal_face_step" if primal else "face_step"
         try:
             for _ in range(tries):
-                if delta > FACE_DELTA_MAX * scale:  # the face needs a real modification
+                if delta > (FACE_DELTA_MAX * scale if delta_max is None else delta_max):  # a real modification
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye

@@ -25,6 +25,9 @@ from .trust import TrustBox
 
 #: QP multipliers beyond this (relative to |grad f|) mean an inconsistent linearisation
 Y_BIG = 1e6
+#: a convexification shift above this (relative to |H|) makes the plain SQP try the inertia-
+#: corrected KKT step on OSQP's face first, with up to KKT_TRIES modifications (x100 each)
+LARGE_SHIFT, KKT_TRIES = 1e-2, 12
 #: restoration phases per solve
 MAX_RESTORATIONS = 3
 #: a QP that fails in a small trust box is left to elastic mode (the box may be what makes it
@@ -133,8 +136,9 @@ class StepComputer:
             return Stop("hessian_failed")
         if H is not None:
             H = barrier.with_hessian(H, it.z)
+            self.exact_hessian = H + trust.mu * sp.identity(self.ev.n, format="csc")
             if self.face_steps:
-                data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
+                data.H = self.exact_hessian
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
@@ -188,6 +192,16 @@ class StepComputer:
         y0 = np.concatenate([it.lam_g, it.lam_x])
         face_first = self.face_steps and self.s.polish
         qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=not face_first)
+        if not face_first and qp.ok and mod.method == "shift" and mod.shift > LARGE_SHIFT * data.h_scale \
+                and self.hessian.is_exact and self.s.polish:
+            # the shift that makes H + rho J'J positive definite damps the step; the KKT system of
+            # OSQP's face needs only its reduced Hessian positive definite: the smallest delta
+            # (up to that shift) with the right inertia, as in IPOPT's inertia correction
+            H = data.H if data.H is not None else self.exact_hessian
+            kkt_step = self.qp.face_step(H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
+                                         tries=KKT_TRIES, delta_max=mod.shift)
+            if kkt_step is not None:
+                return Step(kkt_step.x, kkt_step.y, kkt_step, P, data, mod)
         if face_first and qp.ok:
             exact = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale)
             if exact is None:
