@@ -1,6 +1,5 @@
 """Mesh refinement to a tolerance (octrans.refinement): the error estimate against known errors,
 refinement to published optima, bang-bang switches, limits and bad input."""
-import math
 
 import numpy as np
 import pytest

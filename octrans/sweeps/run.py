@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .cell import CellOptions, CellResult, run_cells
+from .cell import CellOptions, run_cells
 from .executors import Backend
 from .grid import Cell, Grid
 from .progress import Progress

@@ -67,6 +67,32 @@ def tether(
     ``Omega``, ``omega``, ``nu`` (radians) and, with librations, ``theta``, ``phi`` and their
     rates with respect to ``tau``; the control is the current ``I`` [A].
     """
+    prm = _parameters(maneuver, field_radius, q_phi_sign, current_max, constants)
+    name = f"tether-{maneuver}{'-librating' if librations else ''}"
+    p = oc.Problem(name)
+    p.description = (f"electrodynamic tether orbit {maneuver}, {'with' if librations else 'without'} librations, "
+                     f"tau_f = {final_time:g}, |I| <= {current_max:g} A")
+    tf = float(final_time)
+    x = _states(p, prm, maneuver, librations, tf)
+    current = p.control("I", bounds=(-current_max, current_max), guess=0.0, scale=current_max)
+    p.final_time(tf)
+    rates = tether_rates(x, current, prm, librations, field_radius, TORQUE_SIGNS[q_phi_sign])
+    p.dynamics(dict(zip(x, rates)))
+    if maneuver == "boost":
+        p.maximize(p.final(x[0]))  # the semimajor axis a
+    else:
+        p.minimize(p.final(x[0]))
+    p.tether_parameters = prm  # a0, n0 and the physical constants, for this plugin's figures
+    # the current enters linearly and sits on its bounds with ~32 switches (bang-bang, many nearby
+    # local optima): our SQP's interior start and face steps follow IPOPT's path to IPOPT's
+    # optimum, where the plain SQP takes 173-400 iterations to worse ones (docs/solvers.md)
+    p.solver_defaults["sqp"] = {"preset": "bang-bang"}
+    p.add_report(lambda sol: tether_report(sol, prm))
+    return p
+
+
+def _parameters(maneuver, field_radius, q_phi_sign, current_max, constants) -> TetherParameters:
+    """The tether's constants, with every argument of :func:`tether` checked."""
     if maneuver not in MANEUVERS:
         raise oc.DefinitionError(f"maneuver must be one of {', '.join(map(repr, MANEUVERS))}; got {maneuver!r}")
     if field_radius not in FIELD_RADIUS_OPTIONS:
@@ -84,12 +110,12 @@ def tether(
         prm = TetherParameters(current_max=float(current_max), **constants)
     except ValueError as exc:
         raise oc.DefinitionError(str(exc)) from None
+    return prm
 
-    name = f"tether-{maneuver}{'-librating' if librations else ''}"
-    p = oc.Problem(name)
-    p.description = (f"electrodynamic tether orbit {maneuver}, {'with' if librations else 'without'} librations, "
-                     f"tau_f = {final_time:g}, |I| <= {current_max:g} A")
-    tf = float(final_time)
+
+def _states(p: oc.Problem, prm: TetherParameters, maneuver: str, librations: bool, tf: float) -> list:
+    """Declare the orbital elements (and, with librations, the libration angles and rates) on
+    ``p``, with their end conditions, bounds and guesses; the states in the model's order."""
     sign = 1.0 if maneuver == "boost" else -1.0
     da_guess = sign * 0.033 * tf / 100.0  # about the paper's 226 km over 100 rad
     a = p.state("a", initial=1.0, bounds=(0.5, 2.0), guess=(1.0, 1.0 + da_guess), scale=1.0)
@@ -103,21 +129,7 @@ def tether(
         x += [p.state("theta", initial=0.0, bounds=(-np.pi / 2, np.pi / 2)),
               p.state("phi", initial=0.0, bounds=(-np.pi / 2 + 1e-2, np.pi / 2 - 1e-2)),
               p.state("theta_p", initial=0.0), p.state("phi_p", initial=0.0)]
-    current = p.control("I", bounds=(-current_max, current_max), guess=0.0, scale=current_max)
-    p.final_time(tf)
-    rates = tether_rates(x, current, prm, librations, field_radius, TORQUE_SIGNS[q_phi_sign])
-    p.dynamics(dict(zip(x, rates)))
-    if maneuver == "boost":
-        p.maximize(p.final(a))
-    else:
-        p.minimize(p.final(a))
-    p.tether_parameters = prm  # a0, n0 and the physical constants, for this plugin's figures
-    # the current enters linearly and sits on its bounds with ~32 switches (bang-bang, many nearby
-    # local optima): our SQP's interior start and face steps follow IPOPT's path to IPOPT's
-    # optimum, where the plain SQP takes 173-400 iterations to worse ones (docs/solvers.md)
-    p.solver_defaults["sqp"] = {"preset": "bang-bang"}
-    p.add_report(lambda sol: tether_report(sol, prm))
-    return p
+    return x
 
 
 #: a current counts as at its bound within this fraction of ``current_max`` (the table's "at bound")

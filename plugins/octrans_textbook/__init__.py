@@ -100,3 +100,11 @@ from .suite import (  # noqa: E402
     shared_capacity,
     singular_arc,
 )
+
+#: the plugin's public names: its problem factories (the ``octrans.problems`` entry points), their
+#: reference optima and the suite
+__all__ = [
+    "KNOWN_OPTIMA", "REFINEMENT_CASES", "SUITE", "brachistochrone", "bryson_denham", "double_integrator",
+    "hypersensitive", "linear_quadratic", "linear_quadratic_solution", "linear_tangent", "orbit_raising",
+    "oscillator_launch", "parameter_fit", "rocket_car", "shared_capacity", "singular_arc",
+]

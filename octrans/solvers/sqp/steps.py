@@ -57,10 +57,6 @@ class QPData:
     H: sp.csc_matrix | None = None  # the exact Hessian (+ barrier, + proximal term)
     h_scale: float = 1.0
 
-    def with_step_bounds(self, lz, uz, m: int) -> QPData:
-        return QPData(self.q, self.A, np.concatenate([self.l[:m], lz]), np.concatenate([self.u[:m], uz]), lz, uz,
-                      self.eps, self.gmax, self.H, self.h_scale)
-
 
 @dataclass
 class Step:
@@ -136,9 +132,7 @@ class StepComputer:
             return Stop("hessian_failed")
         if H is not None:
             H = barrier.with_hessian(H, it.z)
-            self.exact_hessian = H + trust.mu * sp.identity(self.ev.n, format="csc")
-            if self.face_steps:
-                data.H = self.exact_hessian
+            data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
@@ -197,8 +191,7 @@ class StepComputer:
             # the shift that makes H + rho J'J positive definite damps the step; the KKT system of
             # OSQP's face needs only its reduced Hessian positive definite: the smallest delta
             # (up to that shift) with the right inertia, as in IPOPT's inertia correction
-            H = data.H if data.H is not None else self.exact_hessian
-            kkt_step = self.qp.face_step(H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
+            kkt_step = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
                                          tries=KKT_TRIES, delta_max=mod.shift)
             if kkt_step is not None:
                 return Step(kkt_step.x, kkt_step.y, kkt_step, P, data, mod)
@@ -223,9 +216,8 @@ class StepComputer:
         if barrier.on and ((not res.ok) or self.ymax(res) > Y_BIG * data.gmax):
             # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
             # barrier bounds to the barrier and the line search's fraction to the boundary
-            lz, uz = barrier.release_bounds(data.lz, data.uz, trust.radius)
-            released = data.with_step_bounds(lz, uz, m)
-            data.l, data.u, data.lz, data.uz = released.l, released.u, released.lz, released.uz
+            data.lz, data.uz = barrier.release_bounds(data.lz, data.uz, trust.radius)
+            data.l, data.u = np.concatenate([data.l[:m], data.lz]), np.concatenate([data.u[:m], data.uz])
             res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish,
                                 bound_rows=m)
         if res.ok and mod.rho:
