@@ -762,3 +762,23 @@ def test_hypersensitive_needs_the_inertia_corrected_kkt_step():
     assert sq.status == oc.Status.OPTIMAL, sq.message
     assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
     assert sq.stats["face_steps"] >= 1  # the inertia-corrected steps
+
+
+def test_qps_on_a_settled_active_set_need_no_osqp():
+    """The linear-quadratic problem's QPs have only equality rows, so the primal-dual active-set
+    method on the last multipliers' working set solves each one exactly with one factorisation:
+    OSQP is never called, and the optimum is IPOPT's.  On a bound-constrained problem (the
+    shared-capacity problem) the QPs of later iterations settle the same way."""
+    p = oc.problem("linear-quadratic")
+    ip = oc.solve(p, "hermite-simpson", nodes=50, solver="ipopt")
+    sq = oc.solve(p, "hermite-simpson", nodes=50, solver="sqp")
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-9)
+    assert sq.stats["qp_iterations"] == 0
+    assert sq.stats["warm_active_set_successes"] == sq.stats["warm_active_set_attempts"] == sq.stats["iterations"]
+    p = oc.problem("shared-capacity")
+    ip = oc.solve(p, "lgl", segments=20, degree=5, solver="ipopt")
+    sq = oc.solve(p, "lgl", segments=20, degree=5, solver="sqp")
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+    assert sq.stats["warm_active_set_successes"] >= sq.stats["iterations"] - 1

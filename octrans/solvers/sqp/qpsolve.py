@@ -34,6 +34,8 @@ FACE_MAX_SINGULAR = 2
 FACE_BUDGET, PRIMAL_BUDGET = 10, 15
 #: working-set changes of the polish of a convexified QP
 POLISH_BUDGET = 15
+#: faces tried on the last QP's active set before OSQP is asked (the QP's own warm start)
+WARM_BUDGET = 4
 #: a face needing a modification above this (relative to |H|) is left to the convexified QP
 FACE_DELTA_MAX = 1e-6
 #: the face step's first modification, relative to |H|, raised by FACE_DELTA_GROWTH when refused
@@ -101,6 +103,29 @@ class QPSolver:
         self.time += time.perf_counter() - t
         return res
 
+    def on_active_set(self, P, q, A, l, u, y0, bound_rows: int, kkt: FaceKKT | None = None) -> QPResult | None:
+        """The convex QP solved by the primal-dual active-set method from the active set of the
+        multipliers ``y0`` (the last QP's) and the bounds tight at ``d = 0``, without OSQP; None
+        when that does not settle within WARM_BUDGET faces.  Near a solution the active set
+        changes little between QPs, and this is the warm start that makes active-set SQP cheap
+        (Gill, Murray & Saunders, SIAM Review 47, 2005, Sec. 4); OSQP's first-order iterations
+        are then needed only where the active set moves."""
+        if not self.s.polish or y0 is None or not np.all(np.isfinite(y0)):
+            return None
+        t = time.perf_counter()
+        kkt = kkt if kkt is not None else self.face_kkt if bound_rows == self.m else None
+        try:
+            pol = primal_dual_active_set(P, q, A, l, u, np.zeros(q.size), y0, max_iter=WARM_BUDGET,
+                                         bound_rows=bound_rows, kkt=kkt, max_singular=1)
+        finally:
+            self.time += time.perf_counter() - t
+        self.stats["warm_active_set_attempts"] += 1
+        if pol is None:
+            return None
+        self.stats["warm_active_set_successes"] += 1
+        pol.info["by"] = "active_set_polish"
+        return pol
+
     def face_step(self, H, q, A, l, u, x0, y0, scale: float, tries: int = 3, primal: bool = False,
                   delta_max: float | None = None) -> QPResult | None:
         """The QP step on the active set ``(x0, y0)`` suggests, with the exact Hessian.
@@ -146,9 +171,10 @@ class QPSolver:
         finally:
             self.time += time.perf_counter() - t
 
-    def elastic(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False):
+    def elastic(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False, warm: QPResult | None = None):
         """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``, weight
-        ``nu`` on ``p + r`` (Gill, Murray & Saunders 2005).  ``(result, d, y, slack)``.
+        ``nu`` on ``p + r`` (Gill, Murray & Saunders 2005).  ``(result, d, y, slack)``; ``warm``
+        (an earlier elastic result, as the restoration's last step) starts OSQP at its point.
 
         Its rows are ``[J, -I, I]`` and then the identity on all ``n + 2m`` variables (their
         bounds), so the polish eliminates the variables at a bound and factorises by QDLDL on one
@@ -169,8 +195,11 @@ class QPSolver:
             patt_P = sp.block_diag([self.P_pattern, sp.identity(2 * m)], format="csc")
             self.elastic_backend = self._backend(patt_P, patt_A)
             self.elastic_kkt = FaceKKT(patt_P, patt_rows)
-        res = self.solve(P_el, q_el, A_el, l_el, u_el, None, None, 1e-9, backend=self.elastic_backend, bound_rows=m,
-                         kkt=self.elastic_kkt)
+        x0, y0 = (warm.x, warm.y) if warm is not None and warm.ok and np.all(np.isfinite(warm.x)) else (None, None)
+        res = self.on_active_set(P_el, q_el, A_el, l_el, u_el, y0, m, kkt=self.elastic_kkt) if y0 is not None else None
+        if res is None:
+            res = self.solve(P_el, q_el, A_el, l_el, u_el, x0, y0, 1e-9, backend=self.elastic_backend, bound_rows=m,
+                             kkt=self.elastic_kkt)
         d = res.x[:n]
         slack = float(np.sum(res.x[n:])) if np.all(np.isfinite(res.x)) else math.inf
         y = np.concatenate([res.y[:m], res.y[m:m + n]]) if np.all(np.isfinite(res.y)) else np.full(m + n, np.nan)

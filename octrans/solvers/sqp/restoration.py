@@ -33,7 +33,7 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
     at ``|r|_inf = 2.4e-2``: this one leaves that region, as IPOPT's restoration does, and the SQP
     then converges (HS 200 nodes: 12 iterations)."""
     eye = sp.identity(ev.n, format="csc")
-    zeta = ZETA_START
+    zeta, last = ZETA_START, None
     for it in range(MAX_STEPS):
         viol = ev.violation(g)
         r = g - np.clip(g, ev.lbg, ev.ubg)
@@ -43,7 +43,8 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
             return z, g, "stalled"
         _, J = ev.derivatives(z)
         res, d, _, _ = qp.elastic(zeta * eye, np.zeros(ev.n), J, ev.lbg - g, ev.ubg - g, ev.lbz - z, ev.ubz - z,
-                                      1.0)
+                                  1.0, warm=last)
+        last = res
         if not (res.ok and np.all(np.isfinite(d))):
             return z, g, "stalled"
         pred = viol - ev.violation(g + J @ d)

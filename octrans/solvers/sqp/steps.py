@@ -212,7 +212,10 @@ class StepComputer:
     def convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool) -> QPResult:
         """The convexified QP (+ polish), with the multipliers of the unmodified QP."""
         m = self.ev.m
-        res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish, bound_rows=m)
+        res = self.qp.on_active_set(P, data.q, data.A, data.l, data.u, y0, m) if polish else None
+        if res is None:
+            res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish,
+                                bound_rows=m)
         if barrier.on and ((not res.ok) or self.ymax(res) > Y_BIG * data.gmax):
             # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
             # barrier bounds to the barrier and the line search's fraction to the boundary
