@@ -250,6 +250,28 @@ def test_least_squares_duals_of_a_small_problem():
     assert lam_x == pytest.approx([0.0])                      # at the upper bound, pulled inward: inactive
 
 
+def test_least_squares_duals_direct_and_iterative_agree(monkeypatch):
+    """The exact solve of small systems and LSMR of large ones give the same least-squares
+    multipliers on a full-rank system (the normal equations' solution, computed densely here)."""
+    import scipy.sparse as sp
+
+    from octrans.solvers import duals
+
+    rng = np.random.default_rng(3)
+    n, m = 60, 25
+    J = sp.random(m, n, density=0.2, random_state=rng, format="csr") + sp.eye(m, n)
+    grad = rng.normal(size=n)
+    inf = np.full(n, np.inf)
+    args = (grad, J, np.zeros(m), np.zeros(n), -inf, inf, np.zeros(m), np.zeros(m))
+    A = J.toarray()
+    expected = np.linalg.solve(A @ A.T, -A @ grad)
+    exact = duals.least_squares_duals(*args)[0]
+    monkeypatch.setattr(duals, "DIRECT_MAX", 0)
+    iterative = duals.least_squares_duals(*args)[0]
+    np.testing.assert_allclose(exact, expected, rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(iterative, expected, rtol=1e-6, atol=1e-7)
+
+
 def test_ipopt_starts_from_the_previous_multipliers():
     """A re-solve on the same mesh from the converged primal-dual point takes at most 3 IPOPT
     iterations (measured: 1); a refinement's later meshes start from least-squares multipliers."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import lsmr
+from scipy.sparse.linalg import lsmr, splu
 
 #: a row or variable within this (relative) distance of a bound counts as active there
 ACTIVE = 1e-7
@@ -20,6 +20,16 @@ ACTIVE = 1e-7
 #: iterations per refined mesh are those of an exact solve)
 LSMR_ITERATIONS = 200
 LSMR_TOLERANCE = 1e-8
+#: up to this many unknowns (variables + active rows) the estimate is solved exactly (_direct),
+#: above it by LSMR.  Measured, the IPOPT iterations of a new mesh with the exact estimate ->
+#: with LSMR's: hypersensitive HS 100 -> 200 nodes 70 -> 90, orbit raising HS 200 -> 400 5 -> 5,
+#: rigid tether 400 -> 800 18 -> 30, but librating tether 400 -> 800 140 -> 40 (another basin);
+#: the bound keeps the librating tether (4400 variables and 4004 rows at 400 nodes) on LSMR and
+#: takes the exact solve where LSMR's steps cost as much as the solve (orbit raising at 400 nodes:
+#: 25 ms against 64 ms)
+DIRECT_MAX = 8_000
+#: the augmented system's regularisation of the active rows' block
+AUGMENTED_DELTA = 1e-10
 
 
 def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, np.ndarray] | None:
@@ -41,8 +51,10 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     k = M.shape[0]
     if k == 0:
         return lam_g, lam_x
-    y = lsmr(M.T, -np.asarray(grad, dtype=float), atol=LSMR_TOLERANCE, btol=LSMR_TOLERANCE,
-             maxiter=LSMR_ITERATIONS)[0]
+    grad = np.asarray(grad, dtype=float)
+    y = _direct(M, grad) if n + k <= DIRECT_MAX else None
+    if y is None:
+        y = lsmr(M.T, -grad, atol=LSMR_TOLERANCE, btol=LSMR_TOLERANCE, maxiter=LSMR_ITERATIONS)[0]
     if not np.all(np.isfinite(y)):
         return None
     lam_g[rows], lam_x[cols] = y[:rows.size], y[rows.size:]
@@ -50,6 +62,19 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
         lam[~fixed & lo & (lam > 0)] = 0.0
         lam[~fixed & hi & (lam < 0)] = 0.0
     return lam_g, lam_x
+
+
+def _direct(M: sp.csc_matrix, grad: np.ndarray) -> np.ndarray | None:
+    """``argmin |grad + M' y|`` by a sparse LU of the augmented system ``[[I, M'], [M, -delta I]]
+    [r; -y] = [grad; 0]`` (Björck, *Numerical Methods for Least Squares Problems*, 1996,
+    Sec. 2.5; ``delta`` regularises dependent active rows); None where SuperLU fails."""
+    n, k = M.shape[1], M.shape[0]
+    K = sp.bmat([[sp.identity(n), M.T], [M, -AUGMENTED_DELTA * sp.identity(k)]], format="csc")
+    try:
+        sol = splu(K).solve(np.concatenate([grad, np.zeros(k)]))
+    except RuntimeError:
+        return None
+    return -sol[n:]
 
 
 def _active(v, lo, hi) -> tuple[np.ndarray, np.ndarray]:

@@ -671,13 +671,15 @@ class LegendrePseudospectral(Transcription):
         X = np.zeros((Xd.shape[0], t.size))
         U = np.zeros((Ud.shape[0], t.size))
         seg = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, M.segments - 1)
-        for k in np.unique(seg):
-            r = M.rules[k]
-            idx = np.flatnonzero(seg == k)
-            s = np.clip(2.0 * (t[idx] - breaks[k]) / (breaks[k + 1] - breaks[k]) - 1.0, -1.0, 1.0)
-            ss, cs = M.support_start[k], M.colloc_start[k]
-            X[:, idx] = cls._segment_states(data, r, ss, s, 0.5 * (breaks[k + 1] - breaks[k]))
-            U[:, idx] = Ud[:, cs:cs + r.n_colloc] @ barycentric_matrix(r.colloc, s, r.bw_colloc).T
+        s = np.clip(2.0 * (t - breaks[seg]) / (breaks[seg + 1] - breaks[seg]) - 1.0, -1.0, 1.0)
+        degree_of = np.asarray(degrees)[seg]
+        for degree in np.unique(degree_of):  # one batch per degree: its segments share a rule
+            idx = np.flatnonzero(degree_of == degree)
+            k = seg[idx]
+            r = M.rules[k[0]]
+            half = 0.5 * (breaks[k + 1] - breaks[k])
+            X[:, idx] = cls._segment_states(data, r, M.support_start[k], s[idx], half)
+            U[:, idx] = _gathered(Ud, M.colloc_start[k], barycentric_matrix(r.colloc, s[idx], r.bw_colloc))
         if "u_lower" in data and U.shape[0]:
             U = np.clip(U, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
         return X, U
@@ -688,10 +690,17 @@ class LegendrePseudospectral(Transcription):
         return np.asarray(data["breaks"], dtype=float), np.asarray(data["degree"], dtype=float).round().astype(int) + 1
 
     @staticmethod
-    def _segment_states(data, r: SegmentRule, ss: int, s: np.ndarray, half: float) -> np.ndarray:
-        """The state polynomial of one segment at reference points ``s`` (differential form:
-        the interpolant through the support points)."""
-        return np.asarray(data["x"])[:, ss:ss + r.n_support] @ barycentric_matrix(r.support, s, r.bw_support).T
+    def _segment_states(data, r: SegmentRule, starts: np.ndarray, s: np.ndarray, half: np.ndarray) -> np.ndarray:
+        """The state polynomials at reference points ``s``, each point in a segment of rule ``r``
+        whose support points start at ``starts`` (per point; ``half`` its half-length), in the
+        differential form: the interpolant through the support points."""
+        return _gathered(np.asarray(data["x"]), starts, barycentric_matrix(r.support, s, r.bw_support))
+
+def _gathered(values: np.ndarray, starts: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``values[:, starts[p] + j] @ B[p, j]`` summed over ``j``, for every point ``p``: each point's
+    polynomial (its segment's columns of ``values`` from ``starts[p]``) at the point."""
+    cols = starts[:, None] + np.arange(B.shape[1])[None, :]
+    return np.einsum("xpj,pj->xp", values[:, cols], B)
 
 
 class LGR(LegendrePseudospectral):
@@ -759,8 +768,8 @@ class LGL(LegendrePseudospectral):
         return lam
 
     @staticmethod
-    def _segment_states(data, r: SegmentRule, ss: int, s: np.ndarray, half: float) -> np.ndarray:
+    def _segment_states(data, r: SegmentRule, starts: np.ndarray, s: np.ndarray, half: np.ndarray) -> np.ndarray:
         """``x(s) = X_0 + (h/2) sum_j (int_{-1}^s l_j) f_j``: the collocation polynomial."""
-        x0 = np.asarray(data["x"])[:, ss]
-        F = np.asarray(data["xdot"])[:, ss:ss + r.n_support]
-        return x0[:, None] + half * F @ barycentric_integration_matrix(r.support, s, r.bw_support).T
+        x0 = np.asarray(data["x"])[:, starts]
+        B = barycentric_integration_matrix(r.support, s, r.bw_support)
+        return x0 + half[None, :] * _gathered(np.asarray(data["xdot"]), starts, B)
