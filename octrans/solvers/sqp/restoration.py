@@ -18,10 +18,14 @@ GAIN_MIN, ALPHA_MIN = 1e-4, 1e-8
 #: 0.32; 0.1 measured on the rocket car), floor, and the value at which the phase gives up
 ZETA_START, ZETA_MIN, ZETA_MAX = 0.1, 1e-8, 1e12
 #: after a full step whose violation decrease was at least RATIO_GOOD of the prediction the
-#: weight falls by ZETA_FAST (measured against halving it always: restoration steps 19 -> 11 on
-#: the brachistochrone, trapezoidal 200 nodes; 9 -> 6 on orbit raising, HS 200; SQP time on the
-#: brachistochrone 2.45 -> 1.54 s)
-RATIO_GOOD, ZETA_FAST = 0.9, 0.1
+#: weight falls by ZETA_FAST; after a step shorter than SHORT_STEP it doubles.  Measured against
+#: halving it after full steps and keeping it otherwise (the rule before), restoration steps on
+#: the brachistochrone (local schemes 200 nodes, pseudospectral 40 x 5): trapezoidal 19 -> 11,
+#: separated HS 19 -> 15, LGR 50 -> 25, LGL 71 -> 71, LG 108 -> 83; orbit raising HS 9 -> 6;
+#: 11 cases 49.7 -> 39.1 s of SQP time.  ZETA_FAST alone (short steps keeping it) took LG to 129:
+#: the first restoration step there is full and well predicted, the next ones are cut to
+#: alpha = 0.03 for 40 steps
+RATIO_GOOD, ZETA_FAST, SHORT_STEP = 0.9, 0.1, 0.5
 
 
 def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
@@ -78,8 +82,11 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
 def _zeta_factor(alpha: float, ratio: float) -> float:
     """How the proximal weight changes after a step of length ``alpha`` whose actual violation
     decrease was ``ratio`` times the predicted: a full step the linearisation predicted well
-    (``ratio >= RATIO_GOOD``) lets it fall tenfold, another full step halves it, a short one
-    keeps it (the trust-region rule of Levenberg-Marquardt methods, N&W Sec. 10.3)."""
+    (``ratio >= RATIO_GOOD``) lets it fall by ZETA_FAST, another full step halves it, a step
+    shorter than SHORT_STEP doubles it, the others keep it (the radius rule of trust-region and
+    Levenberg-Marquardt methods, N&W Sec. 4.1 and 10.3, with ``1/zeta`` as the radius)."""
+    if alpha < SHORT_STEP:
+        return 2.0
     if alpha < 1.0:
         return 1.0
     return ZETA_FAST if ratio >= RATIO_GOOD else 0.5
