@@ -13,6 +13,7 @@ from ..qp import (
     INF,
     CvxpyBackend,
     FaceKKT,
+    FaceSolver,
     OSQPBackend,
     QPResult,
     primal_active_set,
@@ -151,6 +152,10 @@ class QPSolver:
                     self.face_delta = 0.0
                     return None
                 Pp = H + delta * eye
+                if delta_max is not None and self._starting_inertia_wrong(Pp, q, A, l, u, x0, y0, primal):
+                    self.stats["face_rejections"] += 1
+                    delta *= FACE_DELTA_GROWTH
+                    continue
                 method = primal_active_set if primal else primal_dual_active_set
                 pol = method(Pp, q, A, l, u, x0, y0, max_iter=PRIMAL_BUDGET if primal else FACE_BUDGET,
                              bound_rows=self.m, kkt=self.face_kkt, max_singular=FACE_MAX_SINGULAR)
@@ -170,6 +175,21 @@ class QPSolver:
             return None
         finally:
             self.time += time.perf_counter() - t
+
+    def _starting_inertia_wrong(self, Pp, q, A, l, u, x0, y0, primal: bool) -> bool:
+        """Whether the KKT matrix of the working set the face step starts from already has the
+        wrong inertia for ``Pp``: one factorisation, where the active-set iteration would take
+        up to its whole budget before its last face's inertia refused ``delta`` (measured on
+        linear-tangent steering, LGR: five refusals of 7-12 faces each per KKT step, 1.15 ->
+        0.45 s).  Used for the inertia-corrected KKT step only: on the face steps of the
+        librating tether (deboost, 400 nodes) it refused deltas the final faces accept, and the
+        solve took 86 iterations instead of 40."""
+        fs = FaceSolver(Pp, q, A, l, u, bound_rows=self.m, kkt=self.face_kkt)
+        if fs.kkt is None:
+            return False
+        lower, upper, _ = fs.working_set(x0, y0, tight_only=primal)
+        face = fs.solve(lower, upper)
+        return not isinstance(face, str) and face.fact is not None and not self.face_kkt.inertia_ok()
 
     def elastic(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False, warm: QPResult | None = None):
         """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``, weight
