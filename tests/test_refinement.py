@@ -82,6 +82,19 @@ def test_refinement_reaches_the_published_optimum(name, scheme):
     assert hist and hist[-1].size == sol.t.size and hist[-1].max_error == pytest.approx(sol.error_estimate.max)
 
 
+@pytest.mark.parametrize("name, scheme", [("double-integrator", "hermite-simpson"), ("rocket-car", "lgr"),
+                                          ("brachistochrone", "hermite-simpson")])
+def test_refinement_with_our_sqp_reaches_the_published_optimum(name, scheme):
+    """The refinement with the SQP on every mesh (warm-started from the last one's solution):
+    the same published optima as with IPOPT (measured objective errors 1e-9 .. 3e-8; the rocket
+    car's nine meshes take 6-11 SQP iterations each)."""
+    sol = oc.solve(oc.problem(name), scheme, tolerance=1e-6, solver="sqp")
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.stats["solver"] == "sqp"
+    assert sol.error_estimate.max <= 1e-6
+    assert relative_error(name, sol.objective) < 1e-5
+
+
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson", "hermite-simpson-separated"])
 def test_estimate_sees_the_quadrature_of_a_lagrange_term(scheme):
     """The parameter fit (J = 1/80, analytic): the dynamics are integrated exactly, its error is
