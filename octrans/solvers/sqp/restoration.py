@@ -61,22 +61,45 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
         if pred <= 1e-10 * (1.0 + viol):
             small = float(np.max(np.abs(r), initial=0.0)) <= 100 * s.tol * max(1.0, float(np.max(np.abs(g), initial=0.0)))
             return z, g, "feasible" if small else "infeasible"
-        alpha, taken, ratio = 1.0, False, 0.0
-        while alpha >= ALPHA_MIN:
-            zt = np.clip(z + alpha * d, ev.lbz, ev.ubz)
-            ft, gt = ev.values(zt)
-            if np.isfinite(ft) and np.all(np.isfinite(gt)) and ev.violation(gt) <= viol - GAIN_MIN * alpha * pred:
-                ratio = (viol - ev.violation(gt)) / pred
-                z, g, taken = zt, gt, True
-                break
-            alpha *= 0.5
-        zeta = max(zeta * _zeta_factor(alpha, ratio), ZETA_MIN) if taken else zeta * 10.0
+        step = _search(ev, qp, z, g, d, J, zeta * eye, viol, pred, res)
+        if step is not None:
+            z, g, alpha, ratio = step
+        else:
+            alpha = 0.0
+        zeta = max(zeta * _zeta_factor(alpha, ratio), ZETA_MIN) if step is not None else zeta * 10.0
         if s.verbose:
             print(f"    l1 restoration {it:3d}: viol {viol:.2e}  pred {pred:.1e}  alpha {alpha:.1e}  zeta {zeta:.0e}",
                   file=sys.stdout, flush=True)
         if zeta > ZETA_MAX:
             return z, g, "stalled"
     return z, g, "stalled"
+
+
+def _search(ev: Evaluator, qp, z, g, d, J, P, viol: float, pred: float, res):
+    """The restoration's line search on the l1 violation: the full step, else its second-order
+    correction (the elastic QP with the constraints shifted by their curvature along ``d``,
+    ``c(z + d) - c(z) - J d``: N&W Eq. 18.51 and Sec. 15.5, the Maratos effect of an l1 merit),
+    else backtracking.  ``(z, g, alpha, ratio)`` of the accepted point (``ratio``: actual over
+    predicted decrease; a corrected step counts as full), or None."""
+    alpha = 1.0
+    while alpha >= ALPHA_MIN:
+        zt = np.clip(z + alpha * d, ev.lbz, ev.ubz)
+        ft, gt = ev.values(zt)
+        finite = np.isfinite(ft) and np.all(np.isfinite(gt))
+        if finite and ev.violation(gt) <= viol - GAIN_MIN * alpha * pred:
+            return zt, gt, alpha, (viol - ev.violation(gt)) / pred
+        if alpha == 1.0 and finite:
+            qp.stats["restoration_corrections"] += 1
+            shift = gt - g - J @ d
+            _, dc, _, _ = qp.elastic(P, np.zeros(ev.n), J, ev.lbg - g - shift, ev.ubg - g - shift, ev.lbz - z,
+                                     ev.ubz - z, 1.0, warm=res)
+            if np.all(np.isfinite(dc)):
+                zc = np.clip(z + dc, ev.lbz, ev.ubz)
+                fc, gc = ev.values(zc)
+                if np.isfinite(fc) and np.all(np.isfinite(gc)) and ev.violation(gc) <= viol - GAIN_MIN * pred:
+                    return zc, gc, 1.0, (viol - ev.violation(gc)) / pred
+        alpha *= 0.5
+    return None
 
 
 def _zeta_factor(alpha: float, ratio: float) -> float:

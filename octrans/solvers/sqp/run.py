@@ -197,6 +197,6 @@ class SQPRun:
 
 
 #: the counters every result reports (zero when nothing happened)
-COUNTERS = ("qp_iterations", "restoration_steps", "warm_active_set_attempts", "warm_active_set_successes", "polish_successes", "polish_attempts", "backtracks", "second_order_corrections",
+COUNTERS = ("qp_iterations", "restoration_steps", "restoration_corrections", "warm_active_set_attempts", "warm_active_set_successes", "polish_successes", "polish_attempts", "backtracks", "second_order_corrections",
             "elastic_iterations", "hessian_modifications", "evaluations", "face_steps", "face_step_failures",
             "face_rejections", "primal_face_steps", "primal_face_step_failures")
