@@ -280,9 +280,20 @@ def test_least_squares_duals_direct_and_iterative_agree(monkeypatch):
     A = J.toarray()
     expected = np.linalg.solve(A @ A.T, -A @ grad)
     exact = duals.least_squares_duals(*args)[0]
+    np.testing.assert_allclose(exact, expected, rtol=1e-8, atol=1e-9)
+    # dependent active rows: a fixed variable (x_0 = 0, no sign to enforce) that is also an
+    # equality row; the multipliers are then not unique, the least residual |grad + J'lam_g + lam_x| is
+    dep = sp.vstack([J, sp.csr_matrix(([1.0], ([0], [0])), shape=(1, n))], format="csr")
+    lbz, ubz = -inf.copy(), inf.copy()
+    lbz[0] = ubz[0] = 0.0
+    dargs = (grad, dep, np.zeros(m + 1), np.zeros(n), lbz, ubz, np.zeros(m + 1), np.zeros(m + 1))
+    lam_g, lam_x = duals.least_squares_duals(*dargs)
+    M = np.vstack([dep.toarray(), np.eye(n)[:1]])
+    best = np.linalg.lstsq(M.T, -grad, rcond=None)[0]
+    residual = np.linalg.norm(grad + dep.T @ lam_g + lam_x)
+    assert residual == pytest.approx(np.linalg.norm(grad + M.T @ best), rel=1e-8)
     monkeypatch.setattr(duals, "DIRECT_MAX", 0)
     iterative = duals.least_squares_duals(*args)[0]
-    np.testing.assert_allclose(exact, expected, rtol=1e-8, atol=1e-9)
     np.testing.assert_allclose(iterative, expected, rtol=1e-6, atol=1e-7)
 
 

@@ -20,15 +20,18 @@ ACTIVE = 1e-7
 #: iterations per refined mesh are those of an exact solve)
 LSMR_ITERATIONS = 200
 LSMR_TOLERANCE = 1e-8
-#: up to this many unknowns (variables + active rows) the estimate is solved exactly (_direct),
-#: above it by LSMR.  Measured, the IPOPT iterations of a new mesh with the exact estimate ->
+#: up to this many unknowns (variables + active rows + active bounds) the estimate is solved
+#: exactly (_direct), above it by LSMR.  Measured, the IPOPT iterations of a new mesh with the exact estimate ->
 #: with LSMR's: hypersensitive HS 100 -> 200 nodes 70 -> 90, orbit raising HS 200 -> 400 5 -> 5,
 #: rigid tether 400 -> 800 18 -> 30, but librating tether 400 -> 800 140 -> 40 (another basin);
-#: the bound keeps the librating tether (4400 variables and 4004 rows at 400 nodes) on LSMR and
-#: takes the exact solve where LSMR's steps cost as much as the solve (orbit raising at 400 nodes:
-#: 25 ms against 64 ms)
+#: the bound keeps the librating tether (4400 variables and 4004 rows at 400 nodes: 8404 unknowns
+#: and more, a margin of 5 %) on LSMR and takes the exact solve where LSMR's steps cost as much as
+#: the solve (orbit raising at 400 nodes: 25 ms against 64 ms).  The reason for the bound is that
+#: measured change of basin, not cost: a smaller librating mesh goes to the exact solve
 DIRECT_MAX = 8_000
-#: the augmented system's regularisation of the active rows' block
+#: the augmented system's regularisation of the active rows' block, relative to max(1, |M|^2)
+#: (the scale of M M'); it only has to make dependent rows (a bound repeating an equality row)
+#: solvable, the residual |grad + M'y| is then the least one to rounding
 AUGMENTED_DELTA = 1e-10
 
 
@@ -36,11 +39,13 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     """``(lam_g, lam_x)`` at ``z`` from ``grad f``, the constraint Jacobian ``J`` (sparse, m x n)
     and ``g(z)`` (see the module docstring); None where the system cannot be solved.
 
-    The least-squares problem ``min |grad + M' y|`` over the active rows ``M`` is solved by LSMR
+    The least-squares problem ``min |grad + M' y|`` over the active rows and bounds ``M`` is
+    solved exactly (:func:`_direct`) up to :data:`DIRECT_MAX` unknowns, and above that by LSMR
     (Fong & Saunders, *SIAM J. Sci. Comput.* 33, 2011), at most :data:`LSMR_ITERATIONS` steps:
     a warm start needs the multipliers' size and sign, not their digits.  (Measured: the normal
     equations ``M M'``, dense through a free final time's column, ran out of memory on linear
-    tangent steering at 2000 nodes; a sparse LU of the augmented system took 2.4 s a mesh.)
+    tangent steering at 2000 nodes; a sparse LU of the augmented system took 2.4 s a mesh on
+    the largest tether meshes.)
     """
     n, m = z.size, g.size
     row_lo, row_hi = _active(g, lbg, ubg)
@@ -67,9 +72,11 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
 def _direct(M: sp.csc_matrix, grad: np.ndarray) -> np.ndarray | None:
     """``argmin |grad + M' y|`` by a sparse LU of the augmented system ``[[I, M'], [M, -delta I]]
     [r; -y] = [grad; 0]`` (Björck, *Numerical Methods for Least Squares Problems*, 1996,
-    Sec. 2.5; ``delta`` regularises dependent active rows); None where SuperLU fails."""
+    Sec. 2.5; ``delta``, :data:`AUGMENTED_DELTA` relative, regularises dependent active rows);
+    None where SuperLU fails."""
     n, k = M.shape[1], M.shape[0]
-    K = sp.bmat([[sp.identity(n), M.T], [M, -AUGMENTED_DELTA * sp.identity(k)]], format="csc")
+    delta = AUGMENTED_DELTA * max(1.0, float(abs(M).max()) ** 2 if M.nnz else 1.0)
+    K = sp.bmat([[sp.identity(n), M.T], [M, -delta * sp.identity(k)]], format="csc")
     try:
         sol = splu(K).solve(np.concatenate([grad, np.zeros(k)]))
     except RuntimeError:

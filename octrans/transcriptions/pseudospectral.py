@@ -696,6 +696,7 @@ class LegendrePseudospectral(Transcription):
         differential form: the interpolant through the support points."""
         return _gathered(np.asarray(data["x"]), starts, barycentric_matrix(r.support, s, r.bw_support))
 
+
 def _gathered(values: np.ndarray, starts: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``values[:, starts[p] + j] @ B[p, j]`` summed over ``j``, for every point ``p``: each point's
     polynomial (its segment's columns of ``values`` from ``starts[p]``) at the point."""

@@ -35,7 +35,11 @@ FACE_MAX_SINGULAR = 2
 FACE_BUDGET, PRIMAL_BUDGET = 10, 15
 #: working-set changes of the polish of a convexified QP
 POLISH_BUDGET = 15
-#: faces tried on the last QP's active set before OSQP is asked (the QP's own warm start)
+#: faces tried on the last QP's active set before OSQP is asked (the QP's own warm start); not
+#: tuned; it settles 6 of 9 QPs on the brachistochrone (trapezoidal 200), 54 of 61 on orbit
+#: raising and 78 of 114 on the hypersensitive problem (HS 200), 1 of 10 on Bryson-Denham
+#: (separated HS, where the primal-dual iteration oscillates on the state constraint's arc);
+#: a failed try costs at most these factorisations
 WARM_BUDGET = 4
 #: a face needing a modification above this (relative to |H|) is left to the convexified QP
 FACE_DELTA_MAX = 1e-6
@@ -104,13 +108,17 @@ class QPSolver:
         self.time += time.perf_counter() - t
         return res
 
-    def on_active_set(self, P, q, A, l, u, y0, bound_rows: int, kkt: FaceKKT | None = None) -> QPResult | None:
-        """The convex QP solved by the primal-dual active-set method from the active set of the
+    def on_active_set(self, P, q, A, l, u, y0, bound_rows: int, kkt: FaceKKT | None = None,
+                      kind: str = "warm_active_set") -> QPResult | None:
+        """The QP solved by the primal-dual active-set method from the active set of the
         multipliers ``y0`` (the last QP's) and the bounds tight at ``d = 0``, without OSQP; None
-        when that does not settle within WARM_BUDGET faces.  Near a solution the active set
-        changes little between QPs, and this is the warm start that makes active-set SQP cheap
-        (Gill, Murray & Saunders, SIAM Review 47, 2005, Sec. 4); OSQP's first-order iterations
-        are then needed only where the active set moves."""
+        when that does not settle within WARM_BUDGET faces or leaves a QP residual above
+        1e-9 (1 + |q|).  ``P`` must be positive definite (the convexified Hessian, the elastic
+        QP's): a KKT point is then the QP's minimiser.  Near a solution the active set changes
+        little between QPs, and this is the warm start that makes active-set SQP cheap (Gill,
+        Murray & Saunders, SIAM Review 47, 2005, Sec. 4); OSQP's first-order iterations are then
+        needed only where the active set moves.  Counted as ``stats[kind + "_attempts"]`` and
+        ``[kind + "_successes"]``."""
         if not self.s.polish or y0 is None or not np.all(np.isfinite(y0)):
             return None
         t = time.perf_counter()
@@ -120,10 +128,10 @@ class QPSolver:
                                          bound_rows=bound_rows, kkt=kkt, max_singular=1)
         finally:
             self.time += time.perf_counter() - t
-        self.stats["warm_active_set_attempts"] += 1
-        if pol is None:
+        self.stats[kind + "_attempts"] += 1
+        if pol is None or not pol.residual <= 1e-9 * (1.0 + float(np.max(np.abs(q), initial=0.0))):
             return None
-        self.stats["warm_active_set_successes"] += 1
+        self.stats[kind + "_successes"] += 1
         pol.info["by"] = "active_set_polish"
         return pol
 
@@ -137,7 +145,10 @@ class QPSolver:
         the inertia ``(n, m, 0)`` (reduced Hessian positive definite; read off QDLDL's ``D``,
         see :class:`..qp.FaceKKT`), ``delta`` raised by FACE_DELTA_GROWTH otherwise.  Where
         QDLDL's unpivoted factorisation was unstable and the pivoting LU solved the face, the
-        curvature test of KAPPA_CURVATURE stands in for the inertia.  ``primal=True`` (``x0``
+        curvature test of KAPPA_CURVATURE stands in for the inertia.  With ``delta_max`` (the
+        inertia-corrected KKT step of a large convexification shift) the inertia of the starting
+        face is tested first, and a ``delta`` it refuses is raised without running the active-set
+        method (``stats["face_start_rejections"]``).  ``primal=True`` (``x0``
         feasible: the convexified QP's polished solution) runs the primal active-set method: one
         working-set change per factorisation, but no cycling on the near-vertex faces of
         bang-bang QPs.
@@ -153,7 +164,7 @@ class QPSolver:
                     return None
                 Pp = H + delta * eye
                 if delta_max is not None and self._starting_inertia_wrong(Pp, q, A, l, u, x0, y0, primal):
-                    self.stats["face_rejections"] += 1
+                    self.stats["face_start_rejections"] += 1
                     delta *= FACE_DELTA_GROWTH
                     continue
                 method = primal_active_set if primal else primal_dual_active_set
@@ -194,7 +205,9 @@ class QPSolver:
     def elastic(self, P, q, J, l, u, lz, uz, nu, feasibility_only=False, warm: QPResult | None = None):
         """The l1-elastic QP in ``(d, p, r)``: ``l <= J d - p + r <= u``, ``p, r >= 0``, weight
         ``nu`` on ``p + r`` (Gill, Murray & Saunders 2005).  ``(result, d, y, slack)``; ``warm``
-        (an earlier elastic result, as the restoration's last step) starts OSQP at its point.
+        (an earlier elastic result, as the restoration's last step) is first tried as the active
+        set (:meth:`on_active_set`, counted as ``elastic_warm_active_set``), and else starts OSQP
+        at its point.
 
         Its rows are ``[J, -I, I]`` and then the identity on all ``n + 2m`` variables (their
         bounds), so the polish eliminates the variables at a bound and factorises by QDLDL on one
@@ -215,8 +228,10 @@ class QPSolver:
             patt_P = sp.block_diag([self.P_pattern, sp.identity(2 * m)], format="csc")
             self.elastic_backend = self._backend(patt_P, patt_A)
             self.elastic_kkt = FaceKKT(patt_P, patt_rows)
-        x0, y0 = (warm.x, warm.y) if warm is not None and warm.ok and np.all(np.isfinite(warm.x)) else (None, None)
-        res = self.on_active_set(P_el, q_el, A_el, l_el, u_el, y0, m, kkt=self.elastic_kkt) if y0 is not None else None
+        usable = warm is not None and warm.ok and np.all(np.isfinite(warm.x)) and np.all(np.isfinite(warm.y))
+        x0, y0 = (warm.x, warm.y) if usable else (None, None)
+        res = self.on_active_set(P_el, q_el, A_el, l_el, u_el, y0, m, kkt=self.elastic_kkt,
+                                 kind="elastic_warm_active_set") if usable else None
         if res is None:
             res = self.solve(P_el, q_el, A_el, l_el, u_el, x0, y0, 1e-9, backend=self.elastic_backend, bound_rows=m,
                              kkt=self.elastic_kkt)

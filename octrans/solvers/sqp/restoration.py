@@ -32,8 +32,9 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
     """Minimise the l1 violation ``|c(z)|_1`` within the bounds by steps ``min sum(p + r) + zeta/2
     |d|^2`` s.t. ``lbg <= g + J d - p + r <= ubg`` and the variable bounds (the elastic QP without
     the objective, with the proximal term of IPOPT's restoration phase, Wächter & Biegler 2006,
-    Sec. 3.3) and an Armijo line search on the violation; ``zeta`` halves after full steps and
-    grows tenfold after failed searches.  ``(z, g, status)``: "feasible", "infeasible" (the
+    Sec. 3.3) and an Armijo line search on the violation with a second-order correction
+    (:func:`_search`); ``zeta`` follows :func:`_zeta_factor` and grows tenfold after failed
+    searches.  ``(z, g, status)``: "feasible", "infeasible" (the
     linearised violation cannot be reduced: a stationary point of the violation that is not
     feasible) or "stalled".  ``qp`` is the SQP's :class:`~.qpsolve.QPSolver`.
 
@@ -62,10 +63,9 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
             small = float(np.max(np.abs(r), initial=0.0)) <= 100 * s.tol * max(1.0, float(np.max(np.abs(g), initial=0.0)))
             return z, g, "feasible" if small else "infeasible"
         step = _search(ev, qp, z, g, d, J, zeta * eye, viol, pred, res)
+        alpha, ratio = 0.0, 0.0
         if step is not None:
             z, g, alpha, ratio = step
-        else:
-            alpha = 0.0
         zeta = max(zeta * _zeta_factor(alpha, ratio), ZETA_MIN) if step is not None else zeta * 10.0
         if s.verbose:
             print(f"    l1 restoration {it:3d}: viol {viol:.2e}  pred {pred:.1e}  alpha {alpha:.1e}  zeta {zeta:.0e}",
@@ -91,9 +91,9 @@ def _search(ev: Evaluator, qp, z, g, d, J, P, viol: float, pred: float, res):
         if alpha == 1.0 and finite:
             qp.stats["restoration_corrections"] += 1
             shift = gt - g - J @ d
-            _, dc, _, _ = qp.elastic(P, np.zeros(ev.n), J, ev.lbg - g - shift, ev.ubg - g - shift, ev.lbz - z,
-                                     ev.ubz - z, 1.0, warm=res)
-            if np.all(np.isfinite(dc)):
+            cres, dc, _, _ = qp.elastic(P, np.zeros(ev.n), J, ev.lbg - g - shift, ev.ubg - g - shift, ev.lbz - z,
+                                        ev.ubz - z, 1.0, warm=res)
+            if cres.ok and np.all(np.isfinite(dc)):
                 zc = np.clip(z + dc, ev.lbz, ev.ubz)
                 fc, gc = ev.values(zc)
                 if np.isfinite(fc) and np.all(np.isfinite(gc)) and ev.violation(gc) <= viol - GAIN_MIN * pred:
