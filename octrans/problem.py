@@ -521,61 +521,12 @@ class Problem:
         states = [v for v in self._variables.values() if v.kind == "state"]
         controls = [v for v in self._variables.values() if v.kind == "control"]
         params = [v for v in self._variables.values() if v.kind == "parameter"]
-        if not states:
-            raise DefinitionError(f"problem {self.name!r} has no states: declare one with p.state()")
-        if self._dynamics is None:
-            raise DefinitionError(f"problem {self.name!r} has no dynamics: call p.dynamics({{state: expr}})")
-        if self._tf is None:
-            raise DefinitionError(
-                f"problem {self.name!r} has no final time: p.final_time(value) or p.final_time(guess=, bounds=)"
-            )
-        if self._objective is None:
-            raise DefinitionError(f"problem {self.name!r} has no objective: call p.minimize(expr) or p.maximize(expr) "
-                                  f"(e.g. p.minimize(p.tf), p.minimize(p.integral(u**2)))")
+        self._check_complete(states)
         t0, tf = self._t0, self._tf
-        if tf.bounds[1] <= t0.bounds[0] or (tf.fixed and t0.fixed and tf.bounds[0] <= t0.bounds[0]):
-            raise DefinitionError(
-                f"final-time bounds {tf.bounds} are not after the initial time {t0.bounds}"
-            )
-        if tf.guess <= t0.guess:
-            raise DefinitionError(f"final-time guess {tf.guess} is not after the initial time {t0.guess}")
-
-        x = ca.vertcat(*[v.symbol for v in states])
-        u = ca.vertcat(*[v.symbol for v in controls]) if controls else ca.SX(0, 1)
-        p = ca.vertcat(*[v.symbol for v in params]) if params else ca.SX(0, 1)
-        pointwise = [v.symbol for v in states + controls + params] + [self.t]
-        hint_pointwise = "dynamics, integrands and path constraints are functions of states, controls, parameters and p.t"
-        xdot = ca.vertcat(*[self._dynamics[v.name] for v in states])
-        for v in states:
-            self._check_depends(self._dynamics[v.name], pointwise, f"dynamics of state {v.name!r}", hint_pointwise)
-        integrands = [e for _, e in self._integrals]
-        for e in integrands:
-            self._check_depends(e, pointwise, "an integrand", hint_pointwise)
-        for e, _, _ in self._paths:
-            self._check_depends(e, pointwise, "a path constraint", hint_pointwise)
-
         x0 = ca.vertcat(*[self._endpoint_symbols.get((v.name, "initial"), ca.SX.sym(f"{v.name}_i")) for v in states])
         xf = ca.vertcat(*[self._endpoint_symbols.get((v.name, "final"), ca.SX.sym(f"{v.name}_f")) for v in states])
-        q = ca.vertcat(*[s for s, _ in self._integrals]) if self._integrals else ca.SX(0, 1)
-        event_args = [x0, xf, self.t0, self.tf, p, q]
-        event_syms = [x0[i] for i in range(x0.numel())] + [xf[i] for i in range(xf.numel())] + [
-            self.t0, self.tf] + [v.symbol for v in params] + [s for s, _ in self._integrals]
-        hint_event = ("use p.initial(x) / p.final(x) for boundary values, p.t0 / p.tf for times, "
-                      "and p.integral(expr) for integrals")
-        obj = self._objective if self._objective is not None else ca.SX(0.0)
-        self._check_depends(obj, event_syms, "the objective", hint_event)
-        for e, _, _ in self._boundaries:
-            self._check_depends(e, event_syms, "a boundary constraint", hint_event)
-
-        f = ca.Function("f", [x, u, p, self.t], [xdot], ["x", "u", "p", "t"], ["xdot"])
-        L = ca.Function("L", [x, u, p, self.t], [ca.vertcat(*integrands) if integrands else ca.SX(0, 1)],
-                        ["x", "u", "p", "t"], ["l"])
-        c = ca.Function("c", [x, u, p, self.t], [ca.vertcat(*[e for e, _, _ in self._paths]) if self._paths else ca.SX(0, 1)],
-                        ["x", "u", "p", "t"], ["c"])
-        b = ca.Function("b", event_args, [ca.vertcat(*[e for e, _, _ in self._boundaries]) if self._boundaries else ca.SX(0, 1)],
-                        ["x0", "xf", "t0", "tf", "p", "q"], ["b"])
-        J = ca.Function("J", event_args, [self._sense * obj], ["x0", "xf", "t0", "tf", "p", "q"], ["J"])
-        autonomous = not ca.depends_on(ca.vertcat(xdot, *integrands), self.t)
+        self._check_dependencies(states, controls, params, x0, xf)
+        f, L, c, b, J, autonomous = self._functions(states, controls, params, x0, xf)
 
         def arr(pairs):
             return (np.array([a for a, _ in pairs], dtype=float), np.array([b_ for _, b_ in pairs], dtype=float))
@@ -605,6 +556,67 @@ class Problem:
             autonomous=autonomous,
             problem=self,
         )
+
+    def _check_complete(self, states):
+        """A clear error for each part a solvable problem needs and this one lacks."""
+        if not states:
+            raise DefinitionError(f"problem {self.name!r} has no states: declare one with p.state()")
+        if self._dynamics is None:
+            raise DefinitionError(f"problem {self.name!r} has no dynamics: call p.dynamics({{state: expr}})")
+        if self._tf is None:
+            raise DefinitionError(
+                f"problem {self.name!r} has no final time: p.final_time(value) or p.final_time(guess=, bounds=)"
+            )
+        if self._objective is None:
+            raise DefinitionError(f"problem {self.name!r} has no objective: call p.minimize(expr) or p.maximize(expr) "
+                                  f"(e.g. p.minimize(p.tf), p.minimize(p.integral(u**2)))")
+        t0, tf = self._t0, self._tf
+        if tf.bounds[1] <= t0.bounds[0] or (tf.fixed and t0.fixed and tf.bounds[0] <= t0.bounds[0]):
+            raise DefinitionError(
+                f"final-time bounds {tf.bounds} are not after the initial time {t0.bounds}"
+            )
+        if tf.guess <= t0.guess:
+            raise DefinitionError(f"final-time guess {tf.guess} is not after the initial time {t0.guess}")
+
+    def _check_dependencies(self, states, controls, params, x0, xf):
+        """Pointwise expressions (dynamics, integrands, path constraints) of pointwise symbols only,
+        event expressions (objective, boundary constraints) of endpoint symbols only."""
+        pointwise = [v.symbol for v in states + controls + params] + [self.t]
+        hint_pointwise = "dynamics, integrands and path constraints are functions of states, controls, parameters and p.t"
+        for v in states:
+            self._check_depends(self._dynamics[v.name], pointwise, f"dynamics of state {v.name!r}", hint_pointwise)
+        for _, e in self._integrals:
+            self._check_depends(e, pointwise, "an integrand", hint_pointwise)
+        for e, _, _ in self._paths:
+            self._check_depends(e, pointwise, "a path constraint", hint_pointwise)
+        event_syms = [x0[i] for i in range(x0.numel())] + [xf[i] for i in range(xf.numel())] + [
+            self.t0, self.tf] + [v.symbol for v in params] + [s for s, _ in self._integrals]
+        hint_event = ("use p.initial(x) / p.final(x) for boundary values, p.t0 / p.tf for times, "
+                      "and p.integral(expr) for integrals")
+        self._check_depends(self._objective, event_syms, "the objective", hint_event)
+        for e, _, _ in self._boundaries:
+            self._check_depends(e, event_syms, "a boundary constraint", hint_event)
+
+    def _functions(self, states, controls, params, x0, xf):
+        """The OCP's CasADi functions ``f, L, c`` (pointwise) and ``b, J`` (events), and whether
+        the dynamics and integrands are autonomous."""
+        x = ca.vertcat(*[v.symbol for v in states])
+        u = ca.vertcat(*[v.symbol for v in controls]) if controls else ca.SX(0, 1)
+        p = ca.vertcat(*[v.symbol for v in params]) if params else ca.SX(0, 1)
+        xdot = ca.vertcat(*[self._dynamics[v.name] for v in states])
+        integrands = [e for _, e in self._integrals]
+        q = ca.vertcat(*[s for s, _ in self._integrals]) if self._integrals else ca.SX(0, 1)
+        event_args = [x0, xf, self.t0, self.tf, p, q]
+        f = ca.Function("f", [x, u, p, self.t], [xdot], ["x", "u", "p", "t"], ["xdot"])
+        L = ca.Function("L", [x, u, p, self.t], [ca.vertcat(*integrands) if integrands else ca.SX(0, 1)],
+                        ["x", "u", "p", "t"], ["l"])
+        c = ca.Function("c", [x, u, p, self.t], [ca.vertcat(*[e for e, _, _ in self._paths]) if self._paths else ca.SX(0, 1)],
+                        ["x", "u", "p", "t"], ["c"])
+        b = ca.Function("b", event_args, [ca.vertcat(*[e for e, _, _ in self._boundaries]) if self._boundaries else ca.SX(0, 1)],
+                        ["x0", "xf", "t0", "tf", "p", "q"], ["b"])
+        J = ca.Function("J", event_args, [self._sense * self._objective], ["x0", "xf", "t0", "tf", "p", "q"], ["J"])
+        autonomous = not ca.depends_on(ca.vertcat(xdot, *integrands), self.t)
+        return f, L, c, b, J, autonomous
 
     @staticmethod
     def _guess_spec(v: Variable) -> tuple[np.ndarray, np.ndarray]:

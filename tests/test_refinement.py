@@ -1,16 +1,18 @@
 """Mesh refinement to a tolerance (octrans.refinement): the error estimate against known errors,
 refinement to published optima, bang-bang switches, limits and bad input."""
 
+import itertools
+
 import numpy as np
 import pytest
+from octrans_textbook import brachistochrone, linear_quadratic, linear_quadratic_solution
+from octrans_textbook.suite import relative_error
 from scipy.optimize import brentq
 
 import octrans as oc
 from octrans.refinement.local import HMesh, graded, place_jumps, refine_everywhere, refine_h
 from octrans.refinement.loop import STALL_RATIO
 from octrans.refinement.switches import find_switches
-from octrans_textbook import brachistochrone, linear_quadratic, linear_quadratic_solution
-from octrans_textbook.suite import relative_error
 
 G = 9.80665
 LOCAL = {"trapezoidal": (10, 20, 40), "hermite-simpson": (5, 10, 20), "hermite-simpson-separated": (5, 10, 20)}
@@ -208,7 +210,7 @@ def test_refine_everywhere_keeps_the_grading():
     tau = np.array([0.0, 0.1, 0.3, 0.7, 1.0])
     new = refine_everywhere(HMesh.start(tau), np.full(4, 4e-6), 1e-6, 2, np.array([0.5]))
     # (4e-6 / (0.5e-6))^(1/2) = 2.8: every interval in 3 equal pieces, and the jump twice
-    thirds = np.concatenate([np.linspace(a, b, 4) for a, b in zip(tau[:-1], tau[1:])])
+    thirds = np.concatenate([np.linspace(a, b, 4) for a, b in itertools.pairwise(tau)])
     assert np.allclose(np.unique(new.tau), np.unique(np.r_[thirds, 0.5]))
     assert np.count_nonzero(new.tau == 0.5) == 2
 

@@ -150,7 +150,7 @@ def test_face_kkt_against_dense_solve_and_inertia(seed):
     assert fact is not None
     inertia_ok = kkt.inertia_ok()
     rhs = np.concatenate([np.where(fixed, xF, -q - Pd @ xF), np.where(active, b - Ag @ xF, 0.0)])
-    sol, res = kkt.solve(fact, rhs)
+    sol, _ = kkt.solve(fact, rhs)
     f, W = ~fixed, active
     Pff, AWf = Pd[np.ix_(f, f)], Ag[np.ix_(W, f)]
     K = np.block([[Pff, AWf.T], [AWf, np.zeros((W.sum(), W.sum()))]])
@@ -256,7 +256,7 @@ def test_elastic_qp_on_inconsistent_linearisation():
     run = SQPRun(nlp, SQP().config)
     J = sp.csr_matrix(np.array([[1.0, 0.0], [1.0, 0.0]]))
     P = sp.identity(2, format="csc")
-    res, d, y, slack = run.steps.qp.elastic(P, np.zeros(2), J, nlp.lbg, nlp.ubg, -10 * np.ones(2), 10 * np.ones(2),
+    res, d, _, slack = run.steps.qp.elastic(P, np.zeros(2), J, nlp.lbg, nlp.ubg, -10 * np.ones(2), 10 * np.ones(2),
                                             100.0)
     assert res.ok
     assert slack == pytest.approx(1.0, abs=1e-6)
@@ -465,8 +465,8 @@ def test_partitioned_bfgs_elements_satisfy_their_secant_conditions():
     dense = np.zeros((n, n))
     for S, rows in (([0, 1, 2], [0, 1]), ([2, 3, 4], [2]), ([4, 5, 6], [3])):
         y = sum(lam[r] * Q[r] @ s[S] for r in rows)
-        blocks = [c for c in qn.classes if c["k"] == 3][0]
-        e = [i for i, v in enumerate(blocks["var"]) if list(v) == S][0]
+        blocks = next(c for c in qn.classes if c["k"] == 3)
+        e = next(i for i, v in enumerate(blocks["var"]) if list(v) == S)
         B = blocks["B"][e]
         np.testing.assert_allclose(B @ s[S], y, rtol=1e-12)
         assert np.linalg.eigvalsh(B).min() > 0

@@ -14,6 +14,7 @@ from .grid import Cell, Grid
 from .progress import Progress
 from .store import ResultStore, markdown_table, table_columns
 
+
 def failed(row: dict[str, Any]) -> bool:
     """A cell that raised (status ``error``), was lost with its worker (``lost``) or whose solve
     did not succeed."""

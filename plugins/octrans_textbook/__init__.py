@@ -87,9 +87,9 @@ def linear_quadratic_solution(t, horizon: float = 1.0, x0: float = 1.0) -> dict[
 
 
 # The suite of published problems with reference optima (plugins/octrans_textbook/suite.py).
-from .suite import (  # noqa: E402
-    SUITE,
+from .suite import (
     REFINEMENT_CASES,
+    SUITE,
     bryson_denham,
     hypersensitive,
     linear_tangent,
