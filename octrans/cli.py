@@ -91,11 +91,12 @@ def cmd_solve(args) -> int:
 
 def mesh_table(sol) -> str:
     """One line per mesh of a refinement."""
-    lines = [f"{'mesh':>4s} {'points':>7s} {'max error':>10s} {'mean error':>10s} {'objective':>18s} "
-             f"{'iter':>5s} {'time (s)':>9s} {'switches':>8s}"]
+    lines = [(f"{'mesh':>4s} {'points':>7s} {'max error':>10s} {'mean error':>10s} {'objective':>18s} "
+              f"{'iter':>5s} {'time (s)':>9s} {'switches':>8s}")]
     for i, r in enumerate(sol.mesh_history, 1):
         lines.append(f"{i:4d} {r.size:7d} {r.max_error:10.2e} {r.mean_error:10.2e} {r.objective:18.12g} "
-                     f"{r.iterations:5d} {r.wall_time:9.3f} {r.switches:8d}")
+                     f"{r.iterations:5d} {r.wall_time:9.3f} {r.switches:8d}"
+                     + ("  tighter solve" if r.tightened else "") + (", discarded" if r.discarded else ""))
     return "\n".join(lines)
 
 

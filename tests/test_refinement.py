@@ -350,3 +350,44 @@ def test_refinement_tightens_the_solver_when_its_gap_is_large():
     assert sol.status == oc.Status.OPTIMAL
     assert last.tightened and not before.tightened and last.size == before.size
     assert before.solver_gap > GAP_SHARE * 1e-6 >= last.solver_gap
+
+
+def _stub_solution(u):
+    """A solution and an OCP with one control in [0, 1] and no costates (switches from the
+    control alone)."""
+    from types import SimpleNamespace
+
+    t = np.linspace(0.0, 1.0, len(u))
+    ocp = SimpleNamespace(control_names=["u"], u_bounds=(np.array([0.0]), np.array([1.0])), nu=1)
+    return SimpleNamespace(t=t, controls={"u": np.asarray(u, dtype=float)}, costates={}), ocp
+
+
+def test_a_control_alternating_between_its_bounds_chatters():
+    """A clean switch (bang arcs of 5 and 6 nodes, one node between) is a switch to place; node-to-
+    node alternation (bang arcs of one node) is chatter: counted, never made a jump.  An
+    interior-point node off its bound inside an arc does not end the arc."""
+    clean = [1, 1, 1, 1, 0.97, 1, 0.5, 0, 0, 0.2, 0, 0, 0]
+    (s,) = find_switches(*_stub_solution(clean))
+    assert (s.before, s.after, s.chatter) == (1.0, 0.0, False)
+    assert s.t == pytest.approx(0.5, abs=1e-12)       # the control crosses 0.5 at node 6 of 12
+    chatter = [0, 0, 0, 1, 0, 1, 0, 1, 0, 0, 0]
+    found = find_switches(*_stub_solution(chatter))
+    assert len(found) == 6 and all(s.chatter for s in found)
+
+
+@pytest.mark.parametrize("name", ["catalyst-mixing", "goddard-rocket"])
+def test_a_chattering_singular_arc_keeps_the_solve_that_met_the_tolerance(name):
+    """Separated HS to 1e-6 on two singular-arc problems: the mesh that meets the estimate is
+    re-solved at a tighter IPOPT tolerance (its complementarity gap is 1e-6..2e-6), and that solve's
+    control chatters on the singular arc (estimate 4e-4 and 2e-3, measured).  The answer is the
+    first solve, within 1e-5 of the published optimum (measured 1.9e-6 and 1.4e-7); before, the
+    refinement went on to 1500-4900 nodes and ended optimal_inaccurate (catalyst mixing 1.8e-5
+    away with LGR)."""
+    sol = oc.solve(oc.problem(name), "hermite-simpson-separated", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.error_estimate.max <= 1e-6
+    assert relative_error(name, sol.objective) < 1e-5
+    *_, kept, discarded = sol.mesh_history
+    assert discarded.tightened and discarded.discarded and discarded.max_error > 1e-6
+    assert kept.size == discarded.size == sol.t.size and kept.max_error == pytest.approx(sol.error_estimate.max)
+    assert "chatters" in sol.message

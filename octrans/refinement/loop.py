@@ -5,15 +5,16 @@ solver given least-squares multipliers there); the error estimate of :mod:`.erro
 at the interval of each bang-bang switch, to the error the switch's misplacement causes
 (:func:`.switches.switch_errors`).  Once it meets the tolerance, a solve whose interior-point
 complementarity gap takes more than :data:`GAP_SHARE` of the tolerance is redone with a
-tighter solver.  A refinement that does not reach the tolerance within
+tighter solver; if that solve no longer meets the tolerance (a singular arc whose discrete
+optimum chatters once the barrier is gone), the first solve is the answer.  A refinement that does not reach the tolerance within
 ``max_mesh_iterations`` meshes or ``max_nodes`` returns its last solution with status
 ``optimal_inaccurate`` and the reached estimate in the message.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -62,6 +63,8 @@ class MeshRecord:
     solver_gap: float = 0.0
     #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`refine`)
     tightened: bool = False
+    #: that re-solve, not kept: it no longer met the tolerance, so the answer is the record before
+    discarded: bool = False
 
 
 class HStrategy:
@@ -139,7 +142,8 @@ def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[E
     for s, e in zip(switches, errs):
         k = int(np.clip(np.searchsorted(est.edges, s.t, side="right") - 1, 0, values.size - 1))
         values[k] = max(values[k], e)
-    jumps = [s for s in switches if not continuous.size or np.min(np.abs(continuous - s.t)) > SAME_TRANSITION * span]
+    jumps = [s for s in switches if not s.chatter
+             and (not continuous.size or np.min(np.abs(continuous - s.t)) > SAME_TRANSITION * span)]
     return ErrorEstimate(est.edges, values, est.per_state, est.state_names), jumps
 
 
@@ -163,7 +167,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     strategy = STRATEGIES[scheme.refinement](scheme)
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
-    sol, last_good, reason = solve_on(scheme, guess), None, ""
+    sol, last_good, reason, chatter = solve_on(scheme, guess), None, "", ""
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
     tightened = False                  # this solve redid the last mesh with a tighter solver
     for it in range(max_mesh_iterations):
@@ -174,8 +178,18 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
         est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
-        last_good = sol
         history.append(_record(scheme, sol, est, pinned.size, tightened))
+        if tightened and est.max > tolerance:
+            # the tighter solve of a mesh that met the tolerance does not: its discrete optimum
+            # chatters (a singular arc), which the barrier had smoothed; keep the first solve
+            chatter = (f"; a re-solve of this mesh at a tighter solver tolerance (for its complementarity gap "
+                       f"of {solver_gap(last_good):.1e}) had an error estimate of {est.max:.1e}: the discrete "
+                       "optimum chatters (a singular arc?), so this is the first solve, its objective uncertain "
+                       "by that gap")
+            history[-1] = replace(history[-1], discarded=True)
+            sol = last_good
+            break
+        last_good = sol
         tighter = _tighter(tighten, sol, tolerance) if est.max <= tolerance else None
         if est.max <= tolerance and tighter is None:
             break
@@ -209,7 +223,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
                          f"{tolerance:.3g} ({reason or 'a later mesh failed'}); this is the last solved mesh. "
                          "Raise max_mesh_iterations= or max_nodes=, or start from a finer mesh.")
     else:
-        final.message = f"{final.message}; mesh refined to an error estimate of {reached:.3g} <= {tolerance:.3g}"
+        final.message = f"{final.message}; mesh refined to an error estimate of {reached:.3g} <= {tolerance:.3g}{chatter}"
     return final
 
 

@@ -11,6 +11,7 @@ middle of its bounds.
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,11 @@ BOUND_FRACTION = 0.05
 #: short as 4 median intervals kept the tether deboost's 65 switches for five meshes instead of
 #: three, but left the double integrator under LGL at 2e-5 after ten meshes: not adopted.)
 MAX_TRANSITION = 3
+#: a bang arc beside a switch holds at least this many nodes at its bound (before the next node at
+#: the other bound): a control that alternates between its bounds from node to node chatters on a
+#: singular arc (Goddard's rocket,
+#: separated HS, refined to 1e-6: 128 such "switches" made jumps on a 1659-node mesh)
+MIN_BANG_RUN = 2
 #: nodes on each side of a transition through which the switching function is fitted
 FIT_NODES = 2
 #: a control is bang-bang only where ``|H_uu|`` is below this fraction of ``|H_u|``'s range
@@ -56,6 +62,9 @@ class Switch:
     source: str
     before: float
     after: float
+    #: a bang arc beside it is shorter than MIN_BANG_RUN nodes: the control chatters (a
+    #: singular arc); its error counts, but it gets no jump
+    chatter: bool = False
 
 
 def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
@@ -93,16 +102,26 @@ def find_switches(solution, ocp) -> list[Switch]:
         u = solution.controls[name]
         lab = _labels(u, lo, hi)
         bang = np.flatnonzero(lab != 0)
+        run = np.zeros(lab.size, dtype=int)
+        run[bang] = _run_lengths(lab[bang])  # nodes inside the bounds do not end a bang arc
         linear = sf is not None and np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300))
-        for j0, j1 in zip(bang[:-1], bang[1:]):
+        for j0, j1 in itertools.pairwise(bang):
             if lab[j0] == lab[j1] or j1 - j0 - 1 > MAX_TRANSITION:
                 continue
             t = _sigma_zero(T, sf[0][i], j0, j1) if linear else None
             source = "switching function"
             if t is None:
                 t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
-            out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi))
+            out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi,
+                              chatter=min(run[j0], run[j1]) < MIN_BANG_RUN))
     return out
+
+
+def _run_lengths(lab: np.ndarray) -> np.ndarray:
+    """The length of the run of equal labels each node belongs to."""
+    starts = np.flatnonzero(np.concatenate([[True], lab[1:] != lab[:-1]]))
+    lengths = np.diff(np.concatenate([starts, [lab.size]]))
+    return np.repeat(lengths, lengths)
 
 
 def unused_jumps(solution, ocp, placed: np.ndarray) -> np.ndarray:
