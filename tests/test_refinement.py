@@ -217,11 +217,13 @@ def test_refine_everywhere_keeps_the_grading():
 
 def test_trapezoidal_refinement_splits_everywhere_when_it_stalls():
     """The brachistochrone's grading front near t_f: the estimate creeps (8.1e-6 -> 4.6e-6) under
-    local insertion, then one split of every interval reaches 1e-6."""
+    local insertion, then one split of every interval reaches 1e-6.  (A stalled mesh may also
+    be re-solved by a tighter solver first: that record, on the same mesh, is skipped.)"""
     sol = oc.solve(oc.problem("brachistochrone"), "trapezoidal", tolerance=1e-6)
     assert sol.status == oc.Status.OPTIMAL, sol.message
-    sizes = [h.size for h in sol.mesh_history]
-    errors = [h.max_error for h in sol.mesh_history]
+    meshes = [h for h in sol.mesh_history if not h.tightened]
+    sizes = [h.size for h in meshes]
+    errors = [h.max_error for h in meshes]
     stalled = [k for k in range(1, len(errors) - 1) if errors[k] > STALL_RATIO * errors[k - 1]]
     assert stalled and all(sizes[k + 1] >= 2 * sizes[k] - 1 for k in stalled)
 
@@ -391,3 +393,19 @@ def test_a_chattering_singular_arc_keeps_the_solve_that_met_the_tolerance(name):
     assert discarded.tightened and discarded.discarded and discarded.max_error > 1e-6
     assert kept.size == discarded.size == sol.t.size and kept.max_error == pytest.approx(sol.error_estimate.max)
     assert "chatters" in sol.message
+
+
+def test_a_stalled_estimate_near_the_tolerance_tightens_the_solver():
+    """Shuttle re-entry, HS to 1e-6: the interior-point gap grows with the mesh and the estimate
+    stalls a few times the tolerance (measured 3.8e-6 at 169 nodes); re-solved by the tighter
+    IPOPT from there it reaches the tolerance at 436 nodes, 7e-11 from the published optimum
+    (before: ten meshes, 1645 nodes, optimal_inaccurate at 1.04e-6, 5.6e-7 off)."""
+    from octrans.refinement.loop import NEAR_TOLERANCE
+
+    sol = oc.solve(oc.problem("shuttle-reentry"), "hermite-simpson", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert relative_error("shuttle-reentry", sol.objective) < 1e-9
+    hist = sol.mesh_history
+    (k,) = [k for k, h in enumerate(hist) if h.tightened]
+    assert 1e-6 < hist[k - 1].max_error <= NEAR_TOLERANCE * 1e-6 and hist[k].size == hist[k - 1].size
+    assert sol.t.size < 1000

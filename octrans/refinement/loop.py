@@ -39,6 +39,19 @@ STALL_RATIO = 0.5
 #: bounds grows with the mesh, so Δa went 227.968, 227.927, 227.884 km on 1748, 3495 and
 #: 6989 nodes, and 227.978, 227.977, 227.976 km with tol 1e-12
 GAP_SHARE = 0.1
+#: a mesh whose estimate stalled (fell by less than STALL_RATIO) within this factor of the
+#: tolerance is re-solved by the tighter solver too, if its gap is above GAP_SHARE of the
+#: tolerance.  Measured on the shuttle re-entry (HS, 1e-6): the gap grew with the mesh (3e-7 at
+#: 156 nodes, 5.7e-6 at 1645), the estimate crept 3.8e-6 ... 1.04e-6 over ten meshes and ended
+#: optimal_inaccurate, 5.6e-7 from the optimum; tightened at 169 nodes: 436 nodes, 7e-11.  Not
+#: far from the tolerance only: catalyst mixing (separated HS) stalls at 4e-3 on its second
+#: mesh, and the tight solver's chatter then took it to 2564 nodes instead of 866
+NEAR_TOLERANCE = 10.0
+#: the tighter solve is discarded when its estimate is above the tolerance and above this
+#: multiple of the first solve's (catalyst mixing and Goddard's rocket, separated HS: 4.8e-7 ->
+#: 4.0e-4 and 1.9e-7 -> 2.2e-3 where the first solve had met the tolerance; Goddard with LGL:
+#: stalled near the tolerance, then chatter under the tight solver took it to 1764 points)
+CHATTER_GROWTH = 2.0
 
 
 @dataclass(frozen=True)
@@ -169,7 +182,8 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     t_start = time.perf_counter()
     sol, last_good, reason, chatter = solve_on(scheme, guess), None, "", ""
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
-    tightened = False                  # this solve redid the last mesh with a tighter solver
+    first = None                       # the mesh's first solve, while a tighter solver redoes it
+    previous = np.inf                  # the last mesh's largest estimate
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
@@ -178,29 +192,29 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
         est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
-        history.append(_record(scheme, sol, est, pinned.size, tightened))
-        if tightened and est.max > tolerance:
-            # the tighter solve of a mesh that met the tolerance does not: its discrete optimum
-            # chatters (a singular arc), which the barrier had smoothed; keep the first solve
-            chatter = (f"; a re-solve of this mesh at a tighter solver tolerance (for its complementarity gap "
-                       f"of {solver_gap(last_good):.1e}) had an error estimate of {est.max:.1e}: the discrete "
-                       "optimum chatters (a singular arc?), so this is the first solve, its objective uncertain "
-                       "by that gap")
+        history.append(_record(scheme, sol, est, pinned.size, tightened=first is not None))
+        if first is not None and est.max > max(tolerance, CHATTER_GROWTH * first.estimate.max):
+            # the tighter solve is worse: its discrete optimum chatters (a singular arc), which the
+            # barrier had smoothed; keep the first solve, and its solver for further meshes
             history[-1] = replace(history[-1], discarded=True)
-            sol = last_good
-            break
+            chatter = _chatter_note(first.solution, est.max)
+            solve_on, sol, est, switches = first.solve_on, first.solution, first.estimate, first.switches
+        first = None
         last_good = sol
-        tighter = _tighter(tighten, sol, tolerance) if est.max <= tolerance else None
-        if est.max <= tolerance and tighter is None:
+        met = est.max <= tolerance
+        stalled = est.max > STALL_RATIO * previous and est.max <= NEAR_TOLERANCE * tolerance
+        previous = est.max
+        tighter = _tighter(tighten, sol, tolerance) if met or stalled else None
+        if met and tighter is None:
             break
         if it == max_mesh_iterations - 1:
             reason = f"max_mesh_iterations={max_mesh_iterations} reached"
             break
         if tighter is not None:
-            solve_on, tighten, tightened = tighter, None, True
+            first = FirstSolve(solve_on, sol, est, switches)
+            solve_on, tighten = tighter, None
             sol = solve_on(scheme, sol)
             continue
-        tightened = False
         span = sol.tf - sol.t0
         jumps = np.array([(s.t - sol.t0) / span for s in switches])
         next_scheme = strategy.next(sol, est, tolerance, jumps)
@@ -227,6 +241,23 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     return final
 
 
+@dataclass(frozen=True)
+class FirstSolve:
+    """A mesh's first solve (its solver, solution, estimate and switches), kept while a
+    tighter solver redoes the mesh."""
+
+    solve_on: Callable
+    solution: object
+    estimate: ErrorEstimate
+    switches: list
+
+
+def _chatter_note(first, estimate: float) -> str:
+    return (f"; a re-solve of this mesh at a tighter solver tolerance (for its complementarity gap of "
+            f"{solver_gap(first):.1e}) had an error estimate of {estimate:.1e}: the discrete optimum "
+            "chatters (a singular arc?), so this is the first solve, its objective uncertain by that gap")
+
+
 def _tighter(tighten, sol, tolerance: float):
     """A solve function with a tighter solver tolerance when ``sol``'s solver gap exceeds
     :data:`GAP_SHARE` of ``tolerance`` (aiming at half that), else None."""
@@ -240,7 +271,7 @@ def _mesh_size(scheme) -> int:
     return int(scheme.mesh_size)
 
 
-def _record(scheme, sol, est: ErrorEstimate, switches: int, tightened: bool = False) -> MeshRecord:
+def _record(scheme, sol, est: ErrorEstimate, switches: int, *, tightened: bool = False) -> MeshRecord:
     return MeshRecord(
         mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
         objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
