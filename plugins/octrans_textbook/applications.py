@@ -158,12 +158,16 @@ def shuttle_reentry(bank_max: float = 1.0) -> oc.Problem:
 APPLICATIONS: dict[str, dict] = {
     "free-flying-robot": {
         "factory": "octrans_textbook.applications:free_flying_robot",
-        "reference": 7.9101902,
+        "reference": 7.9101438,
+        "published": 7.9101902,
         "source": "GPOPS-II's freeFlyingRobot example: 7.9101902, quoted with Betts' SOS value "
-                  "7.910154646 in yapss' tests; octrans, Hermite-Simpson refined to an estimated "
-                  "1.4e-7 (647 nodes, IPOPT tol 1e-12): 7.9101437.  The three agree to 6e-6 only: "
-                  "bang-bang, every mesh is first order at the thrusters' switches",
-        "digits": 8,
+                  "7.910154646 in yapss' tests.  octrans, Hermite-Simpson refined to 1e-9 with IPOPT "
+                  "tol 1e-12 (14610 nodes): 7.9101437732, and verify() propagates its control to "
+                  "1.5e-11 with the terminal conditions met to 4e-8: a feasible control of that cost, "
+                  "so the optimum is at most this, 5.9e-6 below GPOPS-II's and 1.4e-6 below Betts' "
+                  "(bang-bang: a mesh without jumps at the switches overestimates the fuel; uniform HS "
+                  "800/1600/3200 nodes: 7.91027, 7.910196, 7.9101895)",
+        "digits": 7,
         "kind": "bang-bang-path-inequalities",
     },
     "catalyst-mixing": {
