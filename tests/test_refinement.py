@@ -64,14 +64,10 @@ def _reaching():
     for name in ("brachistochrone", "double-integrator", "rocket-car", "parameter-fit", "linear-quadratic",
                  "singular-arc"):
         for scheme in ("trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"):
-            marks = []
-            if scheme == "lg" and name in ("rocket-car", "double-integrator"):
-                # with the switch pinned as a segment break every LG control point is at a bound, so
-                # the costates (hence the switching function) are not unique and the switch time
-                # wanders: double integrator 1.0000001 unpinned, then 0.9977, 1.0093, 0.9951, ...;
-                # ten meshes end near 1e-4 (objective error 1e-8).  Not strict: it passes or not by luck
-                marks = [pytest.mark.xfail(reason="LG's pinned switch time wanders", strict=False)]
-            yield pytest.param(name, scheme, marks=marks, id=f"{name}-{scheme}")
+            # LG on the bang-bang problems ended near 1e-4 after ten meshes while a pinned break
+            # moved to each new (wandering) switch estimate; the pinned break now stays and the
+            # estimate is added beside it (5 meshes each, measured)
+            yield pytest.param(name, scheme, id=f"{name}-{scheme}")
 
 
 @pytest.mark.parametrize("name, scheme", list(_reaching()))
@@ -409,3 +405,19 @@ def test_a_stalled_estimate_near_the_tolerance_tightens_the_solver():
     (k,) = [k for k, h in enumerate(hist) if h.tightened]
     assert 1e-6 < hist[k - 1].max_error <= NEAR_TOLERANCE * 1e-6 and hist[k].size == hist[k - 1].size
     assert sol.t.size < 1000
+
+
+def test_a_pinned_switch_break_stays_and_a_new_estimate_goes_beside_it():
+    """Four segments of degree 4, a switch pinned at 0.5.  A new estimate 0.52 splits the third
+    segment and keeps 0.5 (so the breaks bracket a wandering switch); an estimate at 0.5 changes
+    nothing; an unpinned break within a quarter segment of a switch is moved onto it."""
+    from octrans.refinement.pseudospectral import PSMesh, place_switches
+
+    mesh = PSMesh(np.array([0.0, 0.25, 0.5, 0.75, 1.0]), np.array([4, 4, 4, 4]))
+    new, placed = place_switches(mesh, np.array([0.52]), np.array([0.5]))
+    assert new.breaks.tolist() == [0.0, 0.25, 0.5, 0.52, 0.75, 1.0] and new.degrees.tolist() == [4] * 5
+    assert placed.tolist() == [0.52]
+    same, placed = place_switches(mesh, np.array([0.5]), np.array([0.5]))
+    assert same.breaks.tolist() == mesh.breaks.tolist() and placed.tolist() == [0.5]
+    moved, _ = place_switches(mesh, np.array([0.27]), np.array([]))
+    assert moved.breaks.tolist() == [0.0, 0.27, 0.5, 0.75, 1.0]

@@ -7,8 +7,9 @@ smooth there and ``N + P <= MAX_DEGREE``, else it is divided into
 ``max(ceil((N + P) / MIN_DEGREE), 2)`` equal segments of degree ``MIN_DEGREE`` (eq. (31)).
 Smoothness is judged by the decay of the state's Legendre coefficients (Liu, Hager & Rao,
 *J. Franklin Inst.* 355 (2018) 4439-4472): ``|a_n| ~ exp(-sigma n)`` with ``sigma >=
-SMOOTH_DECAY``.  Two neighbours both far below the tolerance are merged.  A break is moved (or
-added) at each control switch.
+SMOOTH_DECAY``.  Two neighbours both far below the tolerance are merged.  A break is placed at
+each control switch: an ordinary break near it is moved there, a break pinned at an earlier
+estimate of the switch stays and the new estimate is added beside it.
 """
 from __future__ import annotations
 
@@ -29,6 +30,8 @@ SMOOTH_DECAY = 1.0
 MERGE_MARGIN = 0.01
 #: a break closer than this fraction of its segment to a new switch is moved onto it
 MOVE_FRACTION = 0.25
+#: a switch within this (normalised) distance of a pinned break is that break
+SAME_BREAK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -123,9 +126,12 @@ def _merge(mesh: PSMesh, errors: np.ndarray, tolerance: float, pinned: np.ndarra
 
 
 def place_switches(mesh: PSMesh, switches: np.ndarray, pinned: np.ndarray) -> tuple[PSMesh, np.ndarray]:
-    """Breaks at the ``switches`` (normalised): the nearest pinned break within its two segments
-    is moved there, else a break within ``MOVE_FRACTION`` of the segment, else the segment is
-    split (both parts keep its degree)."""
+    """Breaks at the ``switches`` (normalised).  A switch at a pinned break keeps it; a switch
+    with a pinned break in its two segments splits its segment there, keeping the pinned break
+    (the switch estimate wanders between meshes, and the breaks then bracket it: LG on the
+    double integrator and the rocket car reach 1e-6 in 5 meshes, where moving the pinned break
+    left them near 1e-4 after ten); else a break within ``MOVE_FRACTION`` of the segment is
+    moved there, else the segment is split (both parts keep its degree)."""
     b, d = list(mesh.breaks), list(mesh.degrees)
     pins = [p for p in np.asarray(pinned, dtype=float)]
     placed = []
@@ -136,7 +142,10 @@ def place_switches(mesh: PSMesh, switches: np.ndarray, pinned: np.ndarray) -> tu
         cand = [i for i in (k, k + 1) if 0 < i < len(b) - 1 and not any(np.isclose(b[i], placed, atol=1e-12))]
         pinned_cand = [i for i in cand if any(np.isclose(b[i], pins, atol=1e-12))]
         near = [i for i in cand if abs(b[i] - s) < MOVE_FRACTION * (b[k + 1] - b[k])]
-        choice = (pinned_cand or near or [None])[0]
+        choice = None if pinned_cand else (near or [None])[0]
+        if pinned_cand and any(abs(b[i] - s) <= SAME_BREAK for i in pinned_cand):
+            placed.append(s)
+            continue
         if choice is not None and b[choice - 1] < s < b[choice + 1]:
             b[choice] = s
         else:
