@@ -421,3 +421,20 @@ def test_a_pinned_switch_break_stays_and_a_new_estimate_goes_beside_it():
     assert same.breaks.tolist() == mesh.breaks.tolist() and placed.tolist() == [0.5]
     moved, _ = place_switches(mesh, np.array([0.27]), np.array([]))
     assert moved.breaks.tolist() == [0.0, 0.27, 0.5, 0.75, 1.0]
+
+
+def test_singular_arcs_are_told_from_bang_bang_transitions():
+    """The discard of a worse tighter solve is for singular arcs only: catalyst mixing (separated
+    HS alternates between the bounds there) and Goddard's rocket (between a bound and the inside)
+    have one, the double integrator and the rigid tether (bang-bang, short transitions) do not.
+    On the tether the tighter solve is kept: its gap, not the estimate, was wrong (+227.977 km
+    after ten meshes, the converged value; the first solve said +227.966)."""
+    from octrans.refinement.switches import has_singular_arc
+
+    for name, scheme, expected in (("catalyst-mixing", "hermite-simpson-separated", True),
+                                   ("goddard-rocket", "hermite-simpson-separated", True),
+                                   ("double-integrator", "hermite-simpson", False)):
+        sol = oc.solve(oc.problem(name), scheme, nodes=100)
+        assert has_singular_arc(sol, sol._ocp) is expected, name
+    tether = oc.solve(oc.problem("tether", maneuver="boost", librations=False), "hermite-simpson", nodes=400)
+    assert has_singular_arc(tether, tether._ocp) is False

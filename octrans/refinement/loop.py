@@ -23,7 +23,15 @@ from ..status import Status
 from .error import ErrorEstimate, estimate_error
 from .local import HMesh, refine_everywhere, refine_h
 from .pseudospectral import PSMesh, legendre_decay, refine_ph
-from .switches import SAME_TRANSITION, Switch, find_switches, steep_nodes, switch_errors, unused_jumps
+from .switches import (
+    SAME_TRANSITION,
+    Switch,
+    find_switches,
+    has_singular_arc,
+    steep_nodes,
+    switch_errors,
+    unused_jumps,
+)
 
 #: GPOPS-II's default limit on mesh iterations (``mesh.maxiterations = 10``)
 MAX_MESH_ITERATIONS = 10
@@ -48,7 +56,7 @@ GAP_SHARE = 0.1
 #: mesh, and the tight solver's chatter then took it to 2564 nodes instead of 866
 NEAR_TOLERANCE = 10.0
 #: the tighter solve is discarded when its estimate is above the tolerance and above this
-#: multiple of the first solve's (catalyst mixing and Goddard's rocket, separated HS: 4.8e-7 ->
+#: multiple of the first solve's, on a solution with a singular arc (catalyst mixing and Goddard's rocket, separated HS: 4.8e-7 ->
 #: 4.0e-4 and 1.9e-7 -> 2.2e-3 where the first solve had met the tolerance; Goddard with LGL:
 #: stalled near the tolerance, then chatter under the tight solver took it to 1764 points)
 CHATTER_GROWTH = 2.0
@@ -193,9 +201,10 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
         history.append(_record(scheme, sol, est, pinned.size, tightened=first is not None))
-        if first is not None and est.max > max(tolerance, CHATTER_GROWTH * first.estimate.max):
-            # the tighter solve is worse: its discrete optimum chatters (a singular arc), which the
-            # barrier had smoothed; keep the first solve, and its solver for further meshes
+        if first is not None and est.max > max(tolerance, CHATTER_GROWTH * first.estimate.max) \
+                and has_singular_arc(first.solution, ocp):
+            # the tighter solve is worse on a singular arc: its discrete optimum chatters, which
+            # the barrier had smoothed; keep the first solve, and its solver for further meshes
             history[-1] = replace(history[-1], discarded=True)
             chatter = _chatter_note(first.solution, est.max)
             solve_on, sol, est, switches = first.solve_on, first.solution, first.estimate, first.switches

@@ -32,6 +32,10 @@ MAX_TRANSITION = 3
 #: singular arc (Goddard's rocket,
 #: separated HS, refined to 1e-6: 128 such "switches" made jumps on a 1659-node mesh)
 MIN_BANG_RUN = 2
+#: a stretch outside the bang arcs (runs of BANG_ARC_NODES nodes or more at one bound) longer
+#: than this share of the horizon is a singular arc (catalyst mixing's 0.14-0.73 of its horizon;
+#: the tether's transitions take 1e-4 of it)
+SINGULAR_SPAN, BANG_ARC_NODES = 0.05, 3
 #: nodes on each side of a transition through which the switching function is fitted
 FIT_NODES = 2
 #: a control is bang-bang only where ``|H_uu|`` is below this fraction of ``|H_u|``'s range
@@ -115,6 +119,36 @@ def find_switches(solution, ocp) -> list[Switch]:
             out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi,
                               chatter=min(run[j0], run[j1]) < MIN_BANG_RUN))
     return out
+
+
+def has_singular_arc(solution, ocp) -> bool:
+    """Whether a control bounded on both sides, with the Hamiltonian linear in it, has a singular
+    arc: a stretch of more than :data:`SINGULAR_SPAN` of the horizon outside its bang arcs (runs
+    of at least :data:`BANG_ARC_NODES` nodes at one bound), or a switch marked ``chatter``.  The
+    discrete singular control may sit inside the bounds, alternate between a bound and the inside
+    (Goddard's rocket) or between the bounds (catalyst mixing with separated HS: single nodes at
+    one bound between runs of three or four at the other); a bang-bang control's transitions are
+    short (the tether's take 0.005-0.01 of its 100 time units)."""
+    sf = _switching_function(solution, ocp)
+    if sf is None:
+        return False
+    if any(s.chatter for s in find_switches(solution, ocp)):
+        return True
+    T = solution.t
+    span = float(T[-1] - T[0])
+    for i, name in enumerate(ocp.control_names):
+        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            continue
+        if not np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300)):
+            continue
+        lab = _labels(solution.controls[name], lo, hi)
+        other = np.concatenate([[False], (lab == 0) | (_run_lengths(lab) < BANG_ARC_NODES), [False]])
+        edges = np.flatnonzero(np.diff(other.astype(int)))
+        for a, b in zip(edges[::2], edges[1::2]):          # stretches [a, b) outside the bang arcs
+            if T[b - 1] - T[a] > SINGULAR_SPAN * span:
+                return True
+    return False
 
 
 def _run_lengths(lab: np.ndarray) -> np.ndarray:
