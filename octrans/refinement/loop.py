@@ -5,8 +5,9 @@ solver given least-squares multipliers there); the error estimate of :mod:`.erro
 at the interval of each bang-bang switch, to the error the switch's misplacement causes
 (:func:`.switches.switch_errors`).  Once it meets the tolerance, a solve whose interior-point
 complementarity gap takes more than :data:`GAP_SHARE` of the tolerance is redone with a
-tighter solver; if that solve no longer meets the tolerance (a singular arc whose discrete
-optimum chatters once the barrier is gone), the first solve is the answer.  A refinement that does not reach the tolerance within
+tighter solver, and so is one whose estimate stalls near the tolerance (:data:`NEAR_TOLERANCE`);
+on a singular arc a tighter solve that is worse (its discrete optimum chatters once the
+barrier is gone) is discarded.  A refinement that does not reach the tolerance within
 ``max_mesh_iterations`` meshes or ``max_nodes`` returns its last solution with status
 ``optimal_inaccurate`` and the reached estimate in the message.
 """
@@ -56,9 +57,11 @@ GAP_SHARE = 0.1
 #: mesh, and the tight solver's chatter then took it to 2564 nodes instead of 866
 NEAR_TOLERANCE = 10.0
 #: the tighter solve is discarded when its estimate is above the tolerance and above this
-#: multiple of the first solve's, on a solution with a singular arc (catalyst mixing and Goddard's rocket, separated HS: 4.8e-7 ->
-#: 4.0e-4 and 1.9e-7 -> 2.2e-3 where the first solve had met the tolerance; Goddard with LGL:
-#: stalled near the tolerance, then chatter under the tight solver took it to 1764 points)
+#: multiple of the first solve's, on a solution with a singular arc (catalyst mixing and
+#: Goddard's rocket, separated HS: 4.8e-7 -> 4.0e-4 and 1.9e-7 -> 2.2e-3 where the first solve
+#: had met the tolerance; Goddard with LGL: stalled near the tolerance, then chatter under the
+#: tight solver took it to 1764 points).  Not on bang-bang problems: on the rigid tether the
+#: tighter solve's estimate rose too (2.3e-7 -> 6.4e-5) but its Δa was the converged one
 CHATTER_GROWTH = 2.0
 
 
@@ -84,7 +87,7 @@ class MeshRecord:
     solver_gap: float = 0.0
     #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`refine`)
     tightened: bool = False
-    #: that re-solve, not kept: it no longer met the tolerance, so the answer is the record before
+    #: that re-solve, not kept (worse than the first solve, on a singular arc): the record before is
     discarded: bool = False
 
 
@@ -181,9 +184,11 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
 
     ``solve_on(scheme, guess)`` solves one mesh and returns its Solution; ``tighten(factor)``
     returns such a function with the solver's tolerance times ``factor`` (or None).  Once the
-    estimate is met, a solve whose gap exceeds :data:`GAP_SHARE` of the tolerance is redone on
-    the same mesh with the tighter solver (once), which then solves any further mesh.  The
-    result is the last mesh's Solution with ``error_estimate`` and ``mesh_history`` set.
+    estimate is met, or has stalled within :data:`NEAR_TOLERANCE` of it, a solve whose gap
+    exceeds :data:`GAP_SHARE` of the tolerance is redone on the same mesh with the tighter
+    solver (once), which then solves any further mesh, unless that solve is worse on a
+    singular arc (:data:`CHATTER_GROWTH`): then the first solve and its solver go on.  The
+    result is the last kept Solution with ``error_estimate`` and ``mesh_history`` set.
     """
     strategy = STRATEGIES[scheme.refinement](scheme)
     history: list[MeshRecord] = []
@@ -236,18 +241,23 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     final = last_good if last_good is not None else sol
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - t_start
-    if last_good is None:
-        return final
+    if last_good is not None:
+        _conclude(final, final is not sol, tolerance, reason, chatter)
+    return final
+
+
+def _conclude(final, superseded: bool, tolerance: float, reason: str, note: str):
+    """The refined solution's status and message: ``optimal_inaccurate`` with the reached
+    estimate if it is above ``tolerance`` or a later mesh failed (``superseded``)."""
     reached = final.error_estimate.max
-    if reached > tolerance or final is not sol:
+    if reached > tolerance or superseded:
         final.status = Status.OPTIMAL_INACCURATE
         final.success = True
         final.message = (f"mesh refinement stopped at an error estimate of {reached:.3g} > tolerance "
                          f"{tolerance:.3g} ({reason or 'a later mesh failed'}); this is the last solved mesh. "
                          "Raise max_mesh_iterations= or max_nodes=, or start from a finer mesh.")
     else:
-        final.message = f"{final.message}; mesh refined to an error estimate of {reached:.3g} <= {tolerance:.3g}{chatter}"
-    return final
+        final.message = f"{final.message}; mesh refined to an error estimate of {reached:.3g} <= {tolerance:.3g}{note}"
 
 
 @dataclass(frozen=True)
