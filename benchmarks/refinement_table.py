@@ -10,8 +10,9 @@ import importlib
 import sys
 import time
 
-import octrans as oc
 from octrans_textbook.suite import REFINEMENT_CASES, SUITE, relative_error
+
+import octrans as oc
 
 SCHEMES = ["trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr", "lgl", "lg"]
 
@@ -21,7 +22,7 @@ def main(argv):
     schemes = argv[1].split(",") if len(argv) > 1 else SCHEMES
     cases = {**SUITE, **REFINEMENT_CASES}
     names = argv[2].split(",") if len(argv) > 2 else list(cases)
-    print(f"| problem | scheme | status | objective error | estimate | points | meshes | time [s] |")
+    print("| problem | scheme | status | objective error | estimate | points | meshes | time [s] |")
     print("|---|---|---|---|---|---|---|---|")
     for name in names:
         mod, fn = cases[name]["factory"].split(":")

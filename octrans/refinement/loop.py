@@ -193,7 +193,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     strategy = STRATEGIES[scheme.refinement](scheme)
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
-    sol, last_good, reason, chatter = solve_on(scheme, guess), None, "", ""
+    sol, last_good, reason, note = solve_on(scheme, guess), None, "", ""
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
     first = None                       # the mesh's first solve, while a tighter solver redoes it
     previous = np.inf                  # the last mesh's largest estimate
@@ -211,7 +211,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             # the tighter solve is worse on a singular arc: its discrete optimum chatters, which
             # the barrier had smoothed; keep the first solve, and its solver for further meshes
             history[-1] = replace(history[-1], discarded=True)
-            chatter = _chatter_note(first.solution, est.max)
+            note = _chatter_note(first.solution, est.max)
             solve_on, sol, est, switches = first.solve_on, first.solution, first.estimate, first.switches
         first = None
         last_good = sol
@@ -242,7 +242,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - t_start
     if last_good is not None:
-        _conclude(final, final is not sol, tolerance, reason, chatter)
+        _conclude(final, final is not sol, tolerance, reason, note)
     return final
 
 

@@ -142,10 +142,10 @@ def place_switches(mesh: PSMesh, switches: np.ndarray, pinned: np.ndarray) -> tu
         cand = [i for i in (k, k + 1) if 0 < i < len(b) - 1 and not any(np.isclose(b[i], placed, atol=1e-12))]
         pinned_cand = [i for i in cand if any(np.isclose(b[i], pins, atol=1e-12))]
         near = [i for i in cand if abs(b[i] - s) < MOVE_FRACTION * (b[k + 1] - b[k])]
-        choice = None if pinned_cand else (near or [None])[0]
-        if pinned_cand and any(abs(b[i] - s) <= SAME_BREAK for i in pinned_cand):
+        if any(abs(b[i] - s) <= SAME_BREAK for i in pinned_cand):
             placed.append(s)
             continue
+        choice = None if pinned_cand else (near or [None])[0]
         if choice is not None and b[choice - 1] < s < b[choice + 1]:
             b[choice] = s
         else:

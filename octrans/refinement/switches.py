@@ -29,8 +29,8 @@ BOUND_FRACTION = 0.05
 MAX_TRANSITION = 3
 #: a bang arc beside a switch holds at least this many nodes at its bound (before the next node at
 #: the other bound): a control that alternates between its bounds from node to node chatters on a
-#: singular arc (Goddard's rocket,
-#: separated HS, refined to 1e-6: 128 such "switches" made jumps on a 1659-node mesh)
+#: singular arc (Goddard's rocket, separated HS, refined to 1e-6: 128 such "switches" had made
+#: jumps on a 1659-node mesh)
 MIN_BANG_RUN = 2
 #: a stretch outside the bang arcs (runs of BANG_ARC_NODES nodes or more at one bound) longer
 #: than this share of the horizon is a singular arc (catalyst mixing's 0.14-0.73 of its horizon;
@@ -96,59 +96,65 @@ def _labels(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 def find_switches(solution, ocp) -> list[Switch]:
     """The switches of every control bounded on both sides (see the module docstring)."""
-    T = solution.t
-    sf = _switching_function(solution, ocp)
-    out = []
-    for i, name in enumerate(ocp.control_names):
-        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            continue
-        u = solution.controls[name]
-        lab = _labels(u, lo, hi)
-        bang = np.flatnonzero(lab != 0)
-        run = np.zeros(lab.size, dtype=int)
-        run[bang] = _run_lengths(lab[bang])  # nodes inside the bounds do not end a bang arc
-        linear = sf is not None and np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300))
-        for j0, j1 in itertools.pairwise(bang):
-            if lab[j0] == lab[j1] or j1 - j0 - 1 > MAX_TRANSITION:
-                continue
-            t = _sigma_zero(T, sf[0][i], j0, j1) if linear else None
-            source = "switching function"
-            if t is None:
-                t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
-            out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi,
-                              chatter=min(run[j0], run[j1]) < MIN_BANG_RUN))
-    return out
+    return [s for control in _bang_bang_candidates(solution, ocp) for s in _switches_of(solution.t, *control)]
 
 
 def has_singular_arc(solution, ocp) -> bool:
     """Whether a control bounded on both sides, with the Hamiltonian linear in it, has a singular
-    arc: a stretch of more than :data:`SINGULAR_SPAN` of the horizon outside its bang arcs (runs
-    of at least :data:`BANG_ARC_NODES` nodes at one bound), or a switch marked ``chatter``.  The
-    discrete singular control may sit inside the bounds, alternate between a bound and the inside
-    (Goddard's rocket) or between the bounds (catalyst mixing with separated HS: single nodes at
-    one bound between runs of three or four at the other); a bang-bang control's transitions are
-    short (the tether's take 0.005-0.01 of its 100 time units)."""
-    sf = _switching_function(solution, ocp)
-    if sf is None:
-        return False
-    if any(s.chatter for s in find_switches(solution, ocp)):
-        return True
+    arc: a switch marked ``chatter``, or a stretch of more than :data:`SINGULAR_SPAN` of the
+    horizon outside its bang arcs (runs of at least :data:`BANG_ARC_NODES` nodes at one bound).
+    The discrete singular control may sit inside the bounds, alternate between a bound and the
+    inside (Goddard's rocket) or between the bounds (catalyst mixing with separated HS: single
+    nodes at one bound between runs of three or four at the other); a bang-bang control's
+    transitions are short (the tether's take 0.005-0.01 of its 100 time units)."""
     T = solution.t
     span = float(T[-1] - T[0])
-    for i, name in enumerate(ocp.control_names):
-        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
-        if not (np.isfinite(lo) and np.isfinite(hi)):
+    for control in _bang_bang_candidates(solution, ocp):
+        _, u, lo, hi, sigma = control
+        if sigma is None:
             continue
-        if not np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300)):
-            continue
-        lab = _labels(solution.controls[name], lo, hi)
+        if any(s.chatter for s in _switches_of(T, *control)):
+            return True
+        lab = _labels(u, lo, hi)
         other = np.concatenate([[False], (lab == 0) | (_run_lengths(lab) < BANG_ARC_NODES), [False]])
         edges = np.flatnonzero(np.diff(other.astype(int)))
         for a, b in zip(edges[::2], edges[1::2]):          # stretches [a, b) outside the bang arcs
             if T[b - 1] - T[a] > SINGULAR_SPAN * span:
                 return True
     return False
+
+
+def _bang_bang_candidates(solution, ocp):
+    """``(name, values at the nodes, lower, upper, sigma)`` of each control bounded on both
+    sides; ``sigma`` its switching function ``H_u`` where the Hamiltonian is linear in it, else
+    None."""
+    sf = _switching_function(solution, ocp)
+    for i, name in enumerate(ocp.control_names):
+        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            continue
+        linear = sf is not None and np.all(np.abs(sf[1][i]) <= LINEARITY * max(np.ptp(sf[0][i]), 1e-300))
+        yield name, solution.controls[name], lo, hi, (sf[0][i] if linear else None)
+
+
+def _switches_of(T, name, u, lo, hi, sigma) -> list[Switch]:
+    """The switches of control ``name`` (values ``u`` at the nodes ``T``, switching function
+    ``sigma`` or None)."""
+    lab = _labels(u, lo, hi)
+    bang = np.flatnonzero(lab != 0)
+    run = np.zeros(lab.size, dtype=int)
+    run[bang] = _run_lengths(lab[bang])  # nodes inside the bounds do not end a bang arc
+    out = []
+    for j0, j1 in itertools.pairwise(bang):
+        if lab[j0] == lab[j1] or j1 - j0 - 1 > MAX_TRANSITION:
+            continue
+        t = _sigma_zero(T, sigma, j0, j1) if sigma is not None else None
+        source = "switching function"
+        if t is None:
+            t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
+        out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi,
+                          chatter=min(run[j0], run[j1]) < MIN_BANG_RUN))
+    return out
 
 
 def _run_lengths(lab: np.ndarray) -> np.ndarray:

@@ -62,7 +62,7 @@ class NLPSolver(ABC):
     def accepted_options(self) -> list[str]:
         return list(self.options)
 
-    def tightened(self, factor: float) -> "NLPSolver | None":
+    def tightened(self, factor: float) -> NLPSolver | None:
         """This solver with its convergence tolerance multiplied by ``factor`` (< 1), for a
         re-solve whose interior-point complementarity gap is too large for the answer's
         accuracy (:func:`octrans.solvers.duals.complementarity_gap`); None if it has no such

@@ -86,7 +86,7 @@ class Ipopt(NLPSolver):
         ipopt.setdefault("sb", "yes")
         return {"ipopt": ipopt, "print_time": False, "error_on_fail": False, **extra}
 
-    def tightened(self, factor: float) -> "Ipopt":
+    def tightened(self, factor: float) -> Ipopt:
         """IPOPT with ``tol`` (and ``acceptable_tol``) times ``factor``, at least 1e-14."""
         tol = max(float(self.settings["tol"]) * factor, MIN_TOL)
         acceptable = max(float(self.settings.get("acceptable_tol", 1e-6)) * factor, tol)

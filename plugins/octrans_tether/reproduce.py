@@ -156,8 +156,9 @@ def tolerance_study(starts: dict, tolerance: float, out: Path, *, solver: str = 
     ``tether-...-refined.npz``.  Starting from a uniform chain's finest mesh rather than 400
     nodes matters for the librating boost: from 400 nodes its first refined mesh falls into
     the basin of a cold fine-mesh solve (+233.2 km against the chain's +239.4 km at 3200)."""
-    lines = ["| case | start: nodes, Δa [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
-             "time [s] |", "|---|" + "---|" * 8]
+    header = ("| case | start: nodes, Δa [km] | Δa refined [km] | paper | estimate | points | meshes | status | "
+              "time [s] |")
+    lines = [header, "|---|" + "---|" * 8]
     for maneuver, librations in CASES:
         problem, sol, nodes = starts[(maneuver, librations)]
         label = case_label(maneuver, librations)
