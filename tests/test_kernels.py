@@ -16,7 +16,10 @@ import pytest
 import octrans as oc
 from octrans import kernels
 from octrans.api import _transcription
+from octrans.registry import lookup
 
+#: a mesh with two control jumps (times listed twice)
+JUMPS = np.sort(np.concatenate([np.linspace(0.0, 1.0, 16), [0.31, 0.31, 0.62, 0.62]]))
 CASES = [
     ("brachistochrone", "trapezoidal", {"nodes": 30}),            # free final time
     ("brachistochrone", "hermite-simpson", {"nodes": 30}),
@@ -28,11 +31,17 @@ CASES = [
     ("brachistochrone", "lgl", {"segments": 3, "degree": 5}),      # free final time
     ("shared-capacity", "lg", {"segments": 3, "degree": 5}),       # LG's quadrature rows, path constraints
     ("orbit-raising", "lgr", {"segments": 3, "degree": 6}),
+    # free jump times (octrans.transcriptions.timegrid): node times affine in t0, tf and the jumps
+    ("brachistochrone", "trapezoidal", {"mesh": JUMPS, "free_jumps": True}),           # free final time
+    ("shared-capacity", "hermite-simpson", {"mesh": JUMPS, "free_jumps": True}),       # path constraints
+    ("orbit-raising", "hermite-simpson-separated", {"mesh": JUMPS, "free_jumps": True}),
 ]
 
 
 def _nlp(name, scheme, mesh, compile=False):
     with kernels.compilation(compile):
+        if "free_jumps" in mesh:
+            return lookup("transcription", scheme)(**mesh).transcribe(oc.problem(name).compile())
         return _transcription(scheme, mesh).transcribe(oc.problem(name).compile())
 
 

@@ -200,24 +200,29 @@ def endpoint_term(ocp, V, C, x0_block, xf_block, X0, XF, t0, tf, P, lam_f, lam_g
     return Term(local_hessian(fn, 2), index, coef, [ca.vertcat(X0, XF, t0, tf, P), lam_f, beta_all])
 
 
-def point_set_arguments(ocp, V, point_sets, P, t0, tf):
+def normalised_point_set(V, t_scale: float, x_block, u_block, tau, t0, tf, X, U) -> tuple:
+    """A point set (as in :func:`path_terms`) at the normalised times ``tau`` of ``[t0, tf]``."""
+    tau = np.asarray(tau, dtype=float)
+    return x_block, u_block, time_block(V, t_scale, 1 - tau, tau), t0 + (tf - t0) * ca.DM(tau).T, X, U
+
+
+def point_set_arguments(ocp, V, point_sets, P):
     """For each set of control points, ``(index, coef, w)``: the affine map and the MX value
     (``dim x K``) of ``w = [x, u, p, t]`` at its points (``point_sets`` as in :func:`path_terms`)."""
     out = []
-    for x_block, u_block, tau, X, U in point_sets:
-        tau = np.asarray(tau)
-        K = tau.size
-        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K),
-                                    time_block(V, ocp.t_scale, 1 - tau, tau)])
-        out.append((index, coef, ca.vertcat(X, U, ca.repmat(P, 1, K), t0 + (tf - t0) * ca.DM(tau).T)))
+    for x_block, u_block, t_block, T, X, U in point_sets:
+        K = x_block[0].shape[0]
+        index, coef = affine_index([x_block, u_block, parameter_block(V, ocp.p_scale, K), t_block])
+        out.append((index, coef, ca.vertcat(X, U, ca.repmat(P, 1, K), T)))
     return out
 
 
-def path_terms(ocp, V, C, point_sets, P, t0, tf, lam_g) -> list[Term]:
+def path_terms(ocp, V, C, point_sets, P, lam_g) -> list[Term]:
     """The path constraints at every set of control points, ``w = [x, u, p, t]`` per point.
 
-    ``point_sets``: ``(x_block, u_block, tau, X, U)`` per set, in the column order of the
-    ``"path"`` constraint block (``x_block``/``u_block`` from :func:`variable_block`).
+    ``point_sets``: ``(x_block, u_block, t_block, T, X, U)`` per set, in the column order of the
+    ``"path"`` constraint block (``x_block``/``u_block`` from :func:`variable_block`, ``t_block``
+    the points' times as an affine map like :func:`time_block`'s, ``T`` their MX values).
     """
     nx, nw = ocp.nx, ocp.nx + ocp.nu
     wp = ca.SX.sym("w", nw + ocp.np + 1)
@@ -226,7 +231,7 @@ def path_terms(ocp, V, C, point_sets, P, t0, tf, lam_g) -> list[Term]:
     hess = local_hessian(ca.Function("path_lagrangian", [wp, nu_c], [ca.dot(nu_c, ocp.c(xs, us, ps, tt))]), 1)
     nu_all = block_multipliers(C, "path", lam_g)
     terms, start = [], 0
-    for index, coef, w in point_set_arguments(ocp, V, point_sets, P, t0, tf):
+    for index, coef, w in point_set_arguments(ocp, V, point_sets, P):
         K = index.shape[0]
         terms.append(Term(hess, index, coef, [w, nu_all[:, start:start + K]]))
         start += K

@@ -118,7 +118,7 @@ def assemble(terms: list[RowTerm], nlp, linear: list[tuple[np.ndarray, ca.MX]] =
     return ca.Function("jac_g", [z], [nlp.g, ca.MX(sparsity, values)], ["z"], ["g", "jac_g"])
 
 
-def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
+def path_terms(ocp, V, C, point_sets, P) -> list[RowTerm]:
     """The path constraints at every set of control points, ``w = [x, u, p, t]`` per point
     (``point_sets`` as in :func:`.hessian.path_terms`)."""
     from .hessian import point_set_arguments
@@ -130,7 +130,7 @@ def path_terms(ocp, V, C, point_sets, P, t0, tf) -> list[RowTerm]:
     block = C["path"]
     all_rows = block_rows(block, block.shape[1])
     terms, start = [], 0
-    for index, coef, w in point_set_arguments(ocp, V, point_sets, P, t0, tf):
+    for index, coef, w in point_set_arguments(ocp, V, point_sets, P):
         K = index.shape[0]
         terms.append(RowTerm.one_to_one(fn, all_rows[start:start + K], block.scale[:, 0], index, coef, [w]))
         start += K

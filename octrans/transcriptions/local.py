@@ -43,6 +43,7 @@ from .assembly import (
     transfer_multipliers,
 )
 from .base import Transcription, guess_at
+from .timegrid import TimeGrid
 
 
 def _check_nodes(nodes, name: str) -> int:
@@ -68,6 +69,23 @@ def _check_mesh(mesh, nodes: int | None) -> np.ndarray:
     return (tau - tau[0]) / (tau[-1] - tau[0])
 
 
+def _check_bang_arcs(bang_arcs, grid: TimeGrid) -> dict[str, np.ndarray]:
+    if bang_arcs is None:
+        return {}
+    if not grid.switches:
+        raise DefinitionError("bang_arcs needs free_jumps=True and a mesh with control jumps (a time listed twice)")
+    if not isinstance(bang_arcs, dict):
+        raise DefinitionTypeError(f"bang_arcs must be a dict {{control: one value per arc}}, got {bang_arcs!r}")
+    out = {}
+    for name, values in bang_arcs.items():
+        v = np.asarray(values, dtype=float).ravel()
+        if v.size != grid.arcs:
+            raise DefinitionError(f"bang_arcs[{name!r}] has {v.size} values; the mesh's {grid.switches} jumps make "
+                                  f"{grid.arcs} arcs (NaN leaves the control free on an arc)")
+        out[str(name)] = v
+    return out
+
+
 class LocalCollocation(Transcription):
     """Base of the local schemes: uniform (or user) mesh of ``nodes`` points on [t0, tf]."""
 
@@ -83,20 +101,28 @@ class LocalCollocation(Transcription):
     #: defect rows per interval, in units of the states: "x" (one block) or "xx" (two blocks)
     defect_blocks: ClassVar[int] = 1
 
-    def __init__(self, nodes: int | None = None, mesh=None):
+    def __init__(self, nodes: int | None = None, mesh=None, free_jumps: bool = False, bang_arcs=None):
         if mesh is not None:
             self.tau = _check_mesh(mesh, nodes)
             self.nodes = self.tau.size
         else:
             self.nodes = _check_nodes(nodes, self.name)
             self.tau = np.linspace(0.0, 1.0, self.nodes)
+        if not isinstance(free_jumps, (bool, np.bool_)):
+            raise DefinitionTypeError(f"free_jumps must be True or False, got {free_jumps!r}")
+        #: the node times as functions of the NLP's time variables (the jump times among them
+        #: when ``free_jumps``: :mod:`.timegrid`)
+        self.grid = TimeGrid(self.tau, bool(free_jumps))
+        #: controls held at a value on arcs between free jumps: ``{control: per-arc value or NaN}``
+        self.bang_arcs = _check_bang_arcs(bang_arcs, self.grid)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(nodes={self.nodes})"
 
     def describe(self) -> str:
         jumps = int(np.count_nonzero(np.diff(self.tau) == 0))
-        return f"{self.name}, {self.nodes} nodes" + (f" ({jumps} control jumps)" if jumps else "")
+        free = ", their times free" if self.grid.switches else ""
+        return f"{self.name}, {self.nodes} nodes" + (f" ({jumps} control jumps{free})" if jumps else "")
 
     @property
     def mesh_size(self) -> int:
@@ -127,13 +153,16 @@ class LocalCollocation(Transcription):
         if self.midpoint_variables:
             V.add("mid", (nx + nu, N - 1), sw)
         add_static_blocks(V, ocp)
+        grid = self.grid
+        if grid.switches:
+            V.add("jumps", (grid.switches, 1), ocp.t_scale)
 
         z = ca.MX.sym("z", V.size)
         W = V.symbolic(z, "nodes")
         X, U = W[:nx, :], W[nx:, :]
         P, t0, tf = static_symbols(V, z, ocp)
-        T = t0 + (tf - t0) * ca.DM(tau).T
-        H = (tf - t0) * ca.DM(np.diff(tau)).T
+        B = grid.boundaries(V.symbolic(z, "jumps") if grid.switches else ca.MX(0, 1), t0, tf)
+        T, H = grid.nodes.value(B), grid.length.value(B)
 
         F = self.interval_function(ocp)
         mid = []
@@ -141,7 +170,7 @@ class LocalCollocation(Transcription):
         if self.midpoint_variables:
             M = V.symbolic(z, "mid")
             mid = [M[:nx, :], M[nx:, :]]
-            points.append(Points(mid[0], mid[1], t0 + (tf - t0) * ca.DM(self.tau_mid).T))
+            points.append(Points(mid[0], mid[1], grid.midpoint.value(B)))
         G, Q = F.map(N - 1)(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid,
                             ca.repmat(P, 1, N - 1), T[:, :-1], H)
         q = ca.sum2(Q) if ocp.nq else ca.MX(0, 1)
@@ -151,17 +180,35 @@ class LocalCollocation(Transcription):
         lower["nodes"], upper["nodes"] = point_bounds(ocp, N, first=True, last=True)
         if self.midpoint_variables:
             lower["mid"], upper["mid"] = point_bounds(ocp, N - 1)
+        self._hold_bang_arcs(ocp, lower, upper)
+        values = self._guess(ocp, guess)
+        if grid.switches:
+            t0g, tfg = float(values["t0"]), float(values["tf"])
+            lower["jumps"], upper["jumps"] = (b[:, None] for b in grid.jump_bounds(t0g, tfg))
+            values["jumps"] = grid.jump_guess(t0g, tfg)[:, None]
         info = {"transcription": self.name, "nodes": N, "tau": tau, "interval_function": F}
-        nlp = assemble(ocp, V, z, col, lower, upper, self._guess(ocp, guess), info)
+        nlp = assemble(ocp, V, z, col, lower, upper, values, info)
         nlp.hess_lag = self._structured_hessian(ocp, nlp, F, X, U, mid, P, T, H, t0, tf)
         nlp.jac_g = self._structured_jacobian(ocp, nlp, F, X, U, mid, P, T, H, t0, tf)
         transfer_multipliers(nlp, guess)
         return nlp
 
-    @property
-    def tau_mid(self) -> np.ndarray:
-        """Normalised times of the interval midpoints."""
-        return 0.5 * (self.tau[:-1] + self.tau[1:])
+    def _hold_bang_arcs(self, ocp: OCP, lower: dict, upper: dict) -> None:
+        """Fix the bounds of each control of :attr:`bang_arcs` on its arcs (nodes, and the
+        midpoints of intervals of nonzero length)."""
+        for name, values in self.bang_arcs.items():
+            if name not in ocp.control_names:
+                raise DefinitionError(f"bang_arcs names control {name!r}; the controls are {list(ocp.control_names)}")
+            i = ocp.nx + ocp.control_names.index(name)
+            lo, hi = ocp.u_bounds[0][i - ocp.nx], ocp.u_bounds[1][i - ocp.nx]
+            if np.any((values < lo) | (values > hi)):
+                raise DefinitionError(f"bang_arcs[{name!r}] = {values.tolist()} leaves {name}'s bounds [{lo}, {hi}]")
+            sets = [("nodes", values[self.grid.node_arc], np.ones(self.nodes, bool))]
+            if self.midpoint_variables:
+                sets.append(("mid", values[self.grid.interval_arc], np.diff(self.tau) > 0))
+            for block, held, where in sets:
+                fix = np.isfinite(held) & where
+                lower[block][i, fix] = upper[block][i, fix] = held[fix]
 
     # -- structure-aware derivatives ----------------------------------------------------
     def _interval_arguments(self, ocp: OCP, V: Layout, X, U, mid, P, T, H):
@@ -169,15 +216,15 @@ class LocalCollocation(Transcription):
         affine map from ``z`` (:func:`.hessian.affine_index`) and its MX value (dim x N-1)."""
         from . import hessian as hs
 
-        N, tau, nx = self.nodes, self.tau, ocp.nx
+        N, nx = self.nodes, ocp.nx
         k = np.arange(N - 1)
         blocks = [self._node_block(ocp, V, k, 0, nx), self._node_block(ocp, V, k, nx, nx + ocp.nu),
                   self._node_block(ocp, V, k + 1, 0, nx), self._node_block(ocp, V, k + 1, nx, nx + ocp.nu)]
         if self.midpoint_variables:
             blocks += [self._node_block(ocp, V, k, 0, nx, "mid"), self._node_block(ocp, V, k, nx, nx + ocp.nu, "mid")]
-        dtau = np.diff(tau)
-        blocks += [hs.parameter_block(V, ocp.p_scale, N - 1), hs.time_block(V, ocp.t_scale, 1 - tau[:-1], tau[:-1]),
-                   hs.time_block(V, ocp.t_scale, -dtau, dtau)]
+        B_index = self.grid.boundary_index(V)
+        blocks += [hs.parameter_block(V, ocp.p_scale, N - 1), self.grid.left.block(B_index, ocp.t_scale),
+                   self.grid.length.block(B_index, ocp.t_scale)]
         index, coef = hs.affine_index(blocks)
         w_all = ca.vertcat(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid, ca.repmat(P, 1, N - 1), T[:, :-1], H)
         return index, coef, w_all
@@ -189,15 +236,18 @@ class LocalCollocation(Transcription):
         sw = np.concatenate([ocp.x_scale, ocp.u_scale])
         return hs.variable_block(V[block].start, ocp.nx + ocp.nu, cols, lo, hi, sw)
 
-    def _path_point_sets(self, ocp: OCP, V: Layout, X, U, mid):
-        """``(x_block, u_block, tau, X, U)`` of the nodes (and midpoints) in the ``"path"`` block's order."""
+    def _path_point_sets(self, ocp: OCP, V: Layout, X, U, mid, T):
+        """``(x_block, u_block, t_block, T, X, U)`` of the nodes (and midpoints) in the ``"path"``
+        block's order (``T``: the node times, MX)."""
         nx, nw, N = ocp.nx, ocp.nx + ocp.nu, self.nodes
         nodes = np.arange(N)
-        sets = [(self._node_block(ocp, V, nodes, 0, nx), self._node_block(ocp, V, nodes, nx, nw), self.tau, X, U)]
+        B_index = self.grid.boundary_index(V)
+        sets = [(self._node_block(ocp, V, nodes, 0, nx), self._node_block(ocp, V, nodes, nx, nw),
+                 self.grid.nodes.block(B_index, ocp.t_scale), T, X, U)]
         if self.midpoint_variables:
             km = np.arange(N - 1)
             sets.append((self._node_block(ocp, V, km, 0, nx, "mid"), self._node_block(ocp, V, km, nx, nw, "mid"),
-                         self.tau_mid, *mid))
+                         self.grid.midpoint.block(B_index, ocp.t_scale), 0.5 * (T[:, :-1] + T[:, 1:]), *mid))
         return sets
 
     def _local_interval(self, F: ca.Function, dim: int):
@@ -219,7 +269,7 @@ class LocalCollocation(Transcription):
         terms = [jc.RowTerm.one_to_one(ca.Function("interval_defects", [w], [G]), jc.block_rows(defects, self.nodes - 1),
                                        defects.scale[:, 0], index, coef, [w_all])]
         if "path" in C:
-            terms += jc.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid), P, t0, tf)
+            terms += jc.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid, T), P)
         return jc.assemble(terms, nlp)
 
     def _structured_hessian(self, ocp: OCP, nlp: NLP, F, X, U, mid, P, T, H, t0, tf):
@@ -242,7 +292,7 @@ class LocalCollocation(Transcription):
         terms = [hs.Term(hs.local_hessian(ell, 2), index, coef,
                          [w_all, hs.block_multipliers(C, "defects", lam_g), phi_all])]
         if "path" in C:
-            terms += hs.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid), P, t0, tf, lam_g)
+            terms += hs.path_terms(ocp, V, C, self._path_point_sets(ocp, V, X, U, mid, T), P, lam_g)
         terms.append(hs.endpoint_term(ocp, V, C, self._node_block(ocp, V, np.array([0]), 0, nx),
                                       self._node_block(ocp, V, np.array([N - 1]), 0, nx),
                                       X[:, 0], X[:, -1], t0, tf, P, lam_f, lam_g))
@@ -263,13 +313,14 @@ class LocalCollocation(Transcription):
         from ..solution import Solution
 
         V, C = nlp.variables, nlp.constraints
-        N, tau = self.nodes, self.tau
+        N = self.nodes
         nx = ocp.nx
         z = np.asarray(result.z, dtype=float)
         W = V.unpack(z, "nodes")
         X, U = W[:nx, :], W[nx:, :]
         P, t0, tf = static_values(V, z, ocp)
-        T = t0 + (tf - t0) * tau
+        jumps = V.unpack(z, "jumps")[:, 0] if self.grid.switches else np.zeros(0)
+        T = self.grid.nodes.value(self.grid.boundaries(jumps, t0, tf))[0]
         H = np.diff(T)
         F = nlp.info["interval_function"]
         mid = []
@@ -302,8 +353,10 @@ class LocalCollocation(Transcription):
                  "q_intervals": np.asarray(Qk).reshape(ocp.nq, N - 1)}  # the scheme's quadrature per interval
         if self.midpoint_variables:
             dense["xm"], dense["um"] = mid
+        # with free jumps the solution lives on the mesh the NLP chose, a fixed one from here on
+        solved = type(self)(mesh=(T - t0) / (tf - t0)) if self.grid.switches else self
         return Solution.from_parts(
-            ocp=ocp, transcription=self, result=result, t=T, X=X, U=U, P=P,
+            ocp=ocp, transcription=solved, result=result, t=T, X=X, U=U, P=P,
             costates=costates, hamiltonian=hamiltonian, dense=dense, nlp=nlp,
         )
 
