@@ -472,10 +472,10 @@ class LegendrePseudospectral(Transcription):
             filled += np.diff(A.indptr)
         terms = [jc.RowTerm(fn, rows, weight, index, coef, [w_all, ca.DM(self.tau_colloc).T])]
         if "path" in C:
-            terms += jc.path_terms(ocp, V, C, [hs.normalised_point_set(
-                V, ocp.t_scale, hs.variable_block(V["x"].start, nx, np.asarray(self.colloc_index), 0, nx, ocp.x_scale),
-                hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale), self.tau_colloc, t0, tf, Xc, U)],
-                P)
+            x_block = hs.variable_block(V["x"].start, nx, np.asarray(self.colloc_index), 0, nx, ocp.x_scale)
+            u_block = hs.variable_block(V["u"].start, nu, np.arange(Nc), 0, nu, ocp.u_scale)
+            points = hs.normalised_point_set(V, ocp.t_scale, x_block, u_block, self.tau_colloc, t0, tf, Xc, U)
+            terms += jc.path_terms(ocp, V, C, [points], P)
         lin = [(np.arange(C[name].start, C[name].stop), ca.reshape(expr / ca.DM(C[name].scale), -1, 1))
                for name, expr in linear.items()]
         return jc.assemble(terms, nlp, lin)
