@@ -1,10 +1,10 @@
 """Every scheme x IPOPT with ``tolerance=`` on the published suite: status, objective error,
 estimate, final mesh size, meshes and time.
 
-    python benchmarks/refinement_table.py [TOL] [SCHEMES] [PROBLEMS]
+    python benchmarks/refinement_table.py [TOL] [SCHEMES] [PROBLEMS] [--free-switches]
 
 (comma-separated; defaults 1e-6, the six built-in schemes, the suite plus the hypersensitive
-problem).
+problem; ``--free-switches``: ``oc.solve(..., free_switches=True)``, local schemes only).
 """
 import importlib
 import sys
@@ -18,6 +18,8 @@ SCHEMES = ["trapezoidal", "hermite-simpson", "hermite-simpson-separated", "lgr",
 
 
 def main(argv):
+    free = "--free-switches" in argv
+    argv = [a for a in argv if a != "--free-switches"]
     tol = float(argv[0]) if argv else 1e-6
     schemes = argv[1].split(",") if len(argv) > 1 else SCHEMES
     cases = {**SUITE, **REFINEMENT_CASES}
@@ -29,7 +31,7 @@ def main(argv):
         problem = getattr(importlib.import_module(mod), fn)()
         for scheme in schemes:
             t0 = time.perf_counter()
-            sol = oc.solve(problem, scheme, tolerance=tol)
+            sol = oc.solve(problem, scheme, tolerance=tol, free_switches=free)
             dt = time.perf_counter() - t0
             print(f"| {name} | {scheme} | {sol.status.value} | {relative_error(name, sol.objective):.1e} | "
                   f"{sol.error_estimate.max:.1e} | {sol.t.size} | {len(sol.mesh_history)} | {dt:.2f} |", flush=True)

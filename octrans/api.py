@@ -11,7 +11,7 @@ from typing import Any
 from . import kernels, registry
 from .errors import DefinitionError, DefinitionTypeError, SolveError
 from .problem import Problem
-from .refinement.loop import MAX_MESH_ITERATIONS, MAX_NODES, refine
+from .refinement.loop import FREE_SWITCH_STRATEGIES, MAX_MESH_ITERATIONS, MAX_NODES, refine
 from .solvers.base import NLPSolver
 from .transcriptions.base import Transcription
 
@@ -104,6 +104,7 @@ def solve(
     tolerance: float | None = None,
     max_mesh_iterations: int = MAX_MESH_ITERATIONS,
     max_nodes: int = MAX_NODES,
+    free_switches: bool = False,
     raise_on_failure: bool = False,
     verbose: bool = False,
     compile: Any = None,
@@ -136,6 +137,12 @@ def solve(
         Limits of a refinement: meshes solved (default 10) and the size of a mesh (default
         20000 nodes or points).  A refinement stopped by them returns its last solution with
         status ``optimal_inaccurate`` and the reached estimate in ``sol.message``.
+    free_switches : bool
+        With ``tolerance=`` and a local scheme: the control jumps that refinement places at
+        bang-bang switches have their times as decision variables, and each switching control
+        is held at its bound on the bang arcs beside its switches (Agamawi, Hager & Rao 2020;
+        :mod:`octrans.transcriptions.timegrid`).  Default False: the jumps stay where the
+        switching function put them.
     raise_on_failure : bool
         Raise :class:`~octrans.errors.SolveError` instead of returning ``success == False``.
     verbose : bool
@@ -166,12 +173,13 @@ def solve(
     compile_mode = kernels.resolve_mode(compile)
     if tolerance is not None:
         _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes)
+    _check_free_switches(free_switches, scheme, tolerance)
     ocp = problem.compile()
     if tolerance is None:
         sol = _solve_mesh(ocp, scheme, nlp_solver, guess, compile_mode)
     else:
         sol = _refine(ocp, scheme, nlp_solver, guess, compile_mode, tolerance=float(tolerance),
-                      max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes)
+                      max_mesh_iterations=max_mesh_iterations, max_nodes=max_nodes, free_switches=free_switches)
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
     return sol
@@ -216,6 +224,19 @@ def _solve_sequence(problem, transcription, sequence: list[int], *, guess, raise
     if raise_on_failure and not sol.success:
         raise SolveError(sol.status.value, sol.message)
     return sol
+
+
+def _check_free_switches(free_switches, scheme: Transcription, tolerance) -> None:
+    if not isinstance(free_switches, bool):
+        raise DefinitionError(f"free_switches must be True or False, got {free_switches!r}")
+    if not free_switches:
+        return
+    if tolerance is None:
+        raise DefinitionError("free_switches=True works with mesh refinement (tolerance=); on one mesh with "
+                              "control jumps pass the scheme as e.g. HermiteSimpson(mesh=..., free_jumps=True)")
+    if scheme.refinement not in FREE_SWITCH_STRATEGIES:
+        raise DefinitionError(f"free_switches=True needs a local scheme (trapezoidal, hermite-simpson, "
+                              f"hermite-simpson-separated); {scheme.name!r} places switches as segment breaks")
 
 
 def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes) -> None:

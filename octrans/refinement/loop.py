@@ -27,11 +27,14 @@ from .pseudospectral import PSMesh, legendre_decay, refine_ph
 from .switches import (
     SAME_TRANSITION,
     Switch,
+    bang_arcs,
     find_switches,
     has_singular_arc,
+    release,
     steep_nodes,
     switch_errors,
     unused_jumps,
+    wrongly_held,
 )
 
 #: GPOPS-II's default limit on mesh iterations (``mesh.maxiterations = 10``)
@@ -100,12 +103,18 @@ class HStrategy:
         self.mesh = HMesh.start(scheme.tau)
         self.grading = float(scheme.mesh_grading)
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
         protected = steep_nodes(solution, solution._ocp)          # one per node of self.mesh
-        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, jumps, self.grading, protected)
+        self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, normalised_times(switches, solution),
+                             self.grading, protected)
+        return self.scheme(switches, solution)
+
+    def scheme(self, switches: list[Switch], solution):
+        """The scheme on :attr:`mesh`."""
         return self.cls(mesh=self.mesh.tau)
 
-    def jumps(self) -> np.ndarray:
+    def jumps(self, solution) -> np.ndarray:
+        """The normalised jump times of the mesh ``solution`` was solved on."""
         tau = self.mesh.tau
         return tau[:-1][np.diff(tau) == 0]
 
@@ -120,13 +129,52 @@ class GradedHStrategy(HStrategy):
         super().__init__(scheme)
         self.previous_max = np.inf
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
         stalled = estimate.max > STALL_RATIO * self.previous_max
         self.previous_max = estimate.max
         if not stalled:
-            return super().next(solution, estimate, tolerance, jumps)
-        self.mesh = refine_everywhere(self.mesh, estimate.values, tolerance, self.order, jumps)
-        return self.cls(mesh=self.mesh.tau)
+            return super().next(solution, estimate, tolerance, switches)
+        self.mesh = refine_everywhere(self.mesh, estimate.values, tolerance, self.order,
+                                      normalised_times(switches, solution))
+        return self.scheme(switches, solution)
+
+
+class FreeSwitches:
+    """A local strategy whose next mesh has its jump times as decision variables, each switching
+    control held at its bound on the bang arcs beside its switches (:func:`.switches.bang_arcs`):
+    the NLP places each switch itself (Agamawi, Hager & Rao, SIAM J. Sci. Comput. 42 (2020),
+    where each bang arc's duration is a variable).  The mesh it keeps is the one solved."""
+
+    def __init__(self, scheme):
+        super().__init__(scheme)
+        #: the held arcs of the mesh being solved, and the arcs (user time) found wrongly held
+        self.held: dict[str, np.ndarray] = {}
+        self.released: dict[str, list] = {}
+
+    def scheme(self, switches: list[Switch], solution):
+        for name, arcs in wrongly_held(solution, solution._ocp, self.held).items():
+            self.released.setdefault(name, []).extend(arcs)
+        tau = self.mesh.tau
+        if not np.any(np.diff(tau) == 0):
+            self.held = {}
+            return self.cls(mesh=tau)
+        held = bang_arcs(tau, switches, solution.t0, solution.tf)
+        self.held = release(held, tau, self.released, solution.t0, solution.tf)
+        return self.cls(mesh=tau, free_jumps=True, bang_arcs=self.held or None)
+
+    def jumps(self, solution) -> np.ndarray:
+        tau = (solution.t - solution.t0) / (solution.tf - solution.t0)
+        if tau.size == self.mesh.tau.size:          # the jumps where the solve moved them
+            self.mesh = replace(self.mesh, tau=tau)
+        return super().jumps(solution)
+
+
+class FreeSwitchHStrategy(FreeSwitches, HStrategy):
+    """:class:`HStrategy` with free switch times."""
+
+
+class FreeSwitchGradedHStrategy(FreeSwitches, GradedHStrategy):
+    """:class:`GradedHStrategy` with free switch times."""
 
 
 class PHStrategy:
@@ -137,16 +185,24 @@ class PHStrategy:
         self.mesh = PSMesh(np.asarray(scheme.breaks, dtype=float), np.asarray(scheme.degrees, dtype=int))
         self.pinned = np.zeros(0)
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, jumps: np.ndarray):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
         decay = legendre_decay(solution, estimate.edges, self.mesh.degrees)
-        self.mesh, self.pinned = refine_ph(self.mesh, estimate.values, decay, tolerance, jumps, self.pinned)
+        self.mesh, self.pinned = refine_ph(self.mesh, estimate.values, decay, tolerance,
+                                           normalised_times(switches, solution), self.pinned)
         return self.cls(degree=[int(d) for d in self.mesh.degrees], breaks=self.mesh.breaks)
 
-    def jumps(self) -> np.ndarray:
+    def jumps(self, solution) -> np.ndarray:
         return self.pinned
 
 
 STRATEGIES = {"h": HStrategy, "h-graded": GradedHStrategy, "ph": PHStrategy}
+#: the strategies with switch times as decision variables (``free_switches=True``)
+FREE_SWITCH_STRATEGIES = {"h": FreeSwitchHStrategy, "h-graded": FreeSwitchGradedHStrategy}
+
+
+def normalised_times(switches: list[Switch], solution) -> np.ndarray:
+    """The switch times on ``solution``'s normalised horizon."""
+    return np.array([(s.t - solution.t0) / (solution.tf - solution.t0) for s in switches])
 
 
 def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[ErrorEstimate, list[Switch]]:
@@ -179,7 +235,7 @@ def solver_gap(solution) -> float:
 
 def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
            max_mesh_iterations: int = MAX_MESH_ITERATIONS, max_nodes: int = MAX_NODES,
-           tighten: Callable | None = None):
+           tighten: Callable | None = None, free_switches: bool = False):
     """Refine from ``scheme``'s mesh until the error estimate is below ``tolerance``.
 
     ``solve_on(scheme, guess)`` solves one mesh and returns its Solution; ``tighten(factor)``
@@ -189,8 +245,9 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     solver (once), which then solves any further mesh, unless that solve is worse on a
     singular arc (:data:`CHATTER_GROWTH`): then the first solve and its solver go on.  The
     result is the last kept Solution with ``error_estimate`` and ``mesh_history`` set.
+    ``free_switches``: the jumps placed at switches have their times free (:class:`FreeSwitches`).
     """
-    strategy = STRATEGIES[scheme.refinement](scheme)
+    strategy = (FREE_SWITCH_STRATEGIES if free_switches else STRATEGIES)[scheme.refinement](scheme)
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
     sol, last_good, reason, note = solve_on(scheme, guess), None, "", ""
@@ -201,7 +258,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
             break
-        pinned = strategy.jumps()
+        pinned = strategy.jumps(sol)
         continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
         est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
@@ -229,9 +286,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             solve_on, tighten = tighter, None
             sol = solve_on(scheme, sol)
             continue
-        span = sol.tf - sol.t0
-        jumps = np.array([(s.t - sol.t0) / span for s in switches])
-        next_scheme = strategy.next(sol, est, tolerance, jumps)
+        next_scheme = strategy.next(sol, est, tolerance, switches)
         size = _mesh_size(next_scheme)
         if size > max_nodes:
             reason = f"the next mesh would have {size} points, more than max_nodes={max_nodes}"

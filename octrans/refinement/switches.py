@@ -69,6 +69,10 @@ class Switch:
     #: a bang arc beside it is shorter than MIN_BANG_RUN nodes: the control chatters (a
     #: singular arc); its error counts, but it gets no jump
     chatter: bool = False
+    #: the bang arcs beside it lie within (since, t) and (t, until): the nodes just outside the
+    #: runs of nodes at ``before`` and at ``after`` (NaN: not known)
+    since: float = float("nan")
+    until: float = float("nan")
 
 
 def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
@@ -87,6 +91,12 @@ def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
     nu = ocp.nu
     huu = np.asarray(huu).reshape(nu, n, nu)                     # H_uu's diagonal at each node
     return np.asarray(sig), huu[np.arange(nu), :, np.arange(nu)]
+
+
+#: a held control's bound multiplier of the wrong sign counts only beyond this fraction of the
+#: largest at its held nodes (measured on the double integrator: the multipliers fall
+#: smoothly to 0 at the switch, where rounding alone gives a sign)
+HOLD_SIGN_NOISE = 1e-3
 
 
 def _labels(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -144,6 +154,7 @@ def _switches_of(T, name, u, lo, hi, sigma) -> list[Switch]:
     bang = np.flatnonzero(lab != 0)
     run = np.zeros(lab.size, dtype=int)
     run[bang] = _run_lengths(lab[bang])  # nodes inside the bounds do not end a bang arc
+    first, last = _run_ends(lab)
     out = []
     for j0, j1 in itertools.pairwise(bang):
         if lab[j0] == lab[j1] or j1 - j0 - 1 > MAX_TRANSITION:
@@ -153,8 +164,18 @@ def _switches_of(T, name, u, lo, hi, sigma) -> list[Switch]:
         if t is None:
             t, source = _control_crossing(T, u, j0, j1, 0.5 * (lo + hi)), "control"
         out.append(Switch(name, t, source, lo if lab[j0] < 0 else hi, lo if lab[j1] < 0 else hi,
-                          chatter=min(run[j0], run[j1]) < MIN_BANG_RUN))
+                          chatter=min(run[j0], run[j1]) < MIN_BANG_RUN,
+                          since=float(T[max(first[j0] - 1, 0)]), until=float(T[min(last[j1] + 1, T.size - 1)])))
     return out
+
+
+def _run_ends(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each node the first and last node of its run of equal labels (strict: a node inside
+    the bounds ends a run at a bound)."""
+    starts = np.flatnonzero(np.concatenate([[True], lab[1:] != lab[:-1]]))
+    stops = np.concatenate([starts[1:], [lab.size]]) - 1
+    lengths = stops - starts + 1
+    return np.repeat(starts, lengths), np.repeat(stops, lengths)
 
 
 def _run_lengths(lab: np.ndarray) -> np.ndarray:
@@ -250,4 +271,72 @@ def switch_errors(switches: list[Switch], placed: np.ndarray, solution, ocp) -> 
         ub[i], ua[i] = s.before, s.after
         df = np.asarray(ocp.f(x, ua, P, s.t)).ravel() - np.asarray(ocp.f(x, ub, P, s.t)).ravel()
         out[n] = dt * float(np.max(np.abs(df) / scale))
+    return out
+
+
+def bang_arcs(tau: np.ndarray, switches: list[Switch], t0: float, tf: float) -> dict[str, np.ndarray]:
+    """The value each switching control is held at on each arc between the jumps of the mesh
+    ``tau`` (normalised, a jump listed twice), NaN where it is free: a switch's ``before`` on
+    the arc that ends at its jump and its ``after`` on the arc that starts there, each where
+    that arc lies within the switch's bang arcs (``since``, ``until``).  An arc two switches
+    give different values stays free."""
+    span = tf - t0
+    jumps = t0 + span * tau[:-1][np.diff(tau) == 0]
+    B = np.concatenate([[t0], jumps, [tf]])
+    slack = 1e-9 * abs(span)
+    held: dict[str, np.ndarray] = {}
+    for s in switches:
+        if s.chatter or not jumps.size:
+            continue
+        j = int(np.argmin(np.abs(jumps - s.t)))
+        if abs(jumps[j] - s.t) > slack:
+            continue
+        values = held.setdefault(s.control, np.full(B.size - 1, np.nan))
+        sides = ((j, s.before, B[j] >= s.since - slack), (j + 1, s.after, B[j + 2] <= s.until + slack))
+        for arc, value, inside in sides:
+            if inside:
+                values[arc] = value if np.isnan(values[arc]) or values[arc] == value else np.inf
+    return {name: np.where(np.isinf(v), np.nan, v) for name, v in held.items()}
+
+
+def wrongly_held(solution, ocp, held: dict[str, np.ndarray]) -> dict[str, list[tuple[float, float]]]:
+    """The arcs (user time) on which ``solution`` held a control at a bound that its multipliers
+    say it should leave: a bound multiplier of the wrong sign, beyond :data:`HOLD_SIGN_NOISE` of
+    the largest at that control's held nodes (at a held upper bound the Lagrangian must not
+    decrease upwards, nor at a lower bound downwards).  ``held``: the ``bang_arcs`` it was solved
+    with; the arcs are those of its mesh (a jump listed twice)."""
+    result, nlp = solution.nlp_result, solution._nlp
+    if not held or result is None or result.lam_x is None:
+        return {}
+    T = solution.t
+    jump = np.flatnonzero(np.diff(T) == 0)
+    arc = np.searchsorted(jump, np.arange(T.size), side="left")      # a node after k jumps is in arc k
+    B = np.concatenate([[T[0]], T[jump], [T[-1]]])
+    lam = nlp.variables.unpack(np.asarray(result.lam_x, dtype=float), "nodes", unscale=False)
+    out: dict[str, list[tuple[float, float]]] = {}
+    for name, values in held.items():
+        i = ocp.control_names.index(name)
+        lo, hi = float(ocp.u_bounds[0][i]), float(ocp.u_bounds[1][i])
+        mu = lam[ocp.nx + i]
+        noise = HOLD_SIGN_NOISE * max(float(np.max(np.abs(mu))), 1e-300)
+        for a, v in enumerate(values):
+            nodes = arc == a
+            wrong = (v == hi and np.any(mu[nodes] < -noise)) or (v == lo and np.any(mu[nodes] > noise))
+            if np.isfinite(v) and wrong:
+                out.setdefault(name, []).append((float(B[a]), float(B[a + 1])))
+    return out
+
+
+def release(held: dict[str, np.ndarray], tau: np.ndarray, released: dict[str, list], t0: float,
+            tf: float) -> dict[str, np.ndarray]:
+    """``held`` (per-arc values on the mesh ``tau``) free (NaN) on every arc that overlaps an arc
+    in ``released`` of the same control (user time)."""
+    jumps = t0 + (tf - t0) * tau[:-1][np.diff(tau) == 0]
+    B = np.concatenate([[t0], jumps, [tf]])
+    out = {}
+    for name, values in held.items():
+        values = values.copy()
+        for a, b in released.get(name, []):
+            values[(B[:-1] < b) & (B[1:] > a)] = np.nan
+        out[name] = values
     return out

@@ -68,7 +68,8 @@ class Collocation:
     ``"defects"``, whose multipliers give the costates); ``q``: the integrals (nq x 1);
     ``x0``, ``xf``: the end states; ``control_points``: every point where the scheme has a
     control -- path constraints are imposed at each of them (Betts 2010, Sec. 4.6.2, for the
-    separated Hermite--Simpson midpoints).
+    separated Hermite--Simpson midpoints); ``inequalities``: rows of the scheme's own, such as
+    the order of free jump times.
     """
 
     defects: list[tuple[str, ca.MX, np.ndarray]]
@@ -76,6 +77,8 @@ class Collocation:
     x0: ca.MX
     xf: ca.MX
     control_points: list[Points] = field(default_factory=list)
+    #: ``(name, rows, lower, upper)`` blocks of the scheme's own inequalities (unscaled)
+    inequalities: list[tuple[str, ca.MX, float, float]] = field(default_factory=list)
 
 
 def assemble(ocp: OCP, V: Layout, z: ca.MX, col: Collocation, lower: dict, upper: dict,
@@ -89,6 +92,8 @@ def assemble(ocp: OCP, V: Layout, z: ca.MX, col: Collocation, lower: dict, upper
     rows = ConstraintRows()
     for name, expr, scale in col.defects:
         rows.add(name, expr, 0.0, 0.0, scale)
+    for name, expr, lo, hi in col.inequalities:
+        rows.add(name, expr, lo, hi, 1.0)
     if ocp.c.size1_out(0) and col.control_points:
         pts = col.control_points
         K = sum(p.count for p in pts)

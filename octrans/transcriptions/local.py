@@ -175,7 +175,8 @@ class LocalCollocation(Transcription):
                             ca.repmat(P, 1, N - 1), T[:, :-1], H)
         q = ca.sum2(Q) if ocp.nq else ca.MX(0, 1)
         col = Collocation(defects=[("defects", G, np.tile(ocp.x_scale, self.defect_blocks)[:, None])],
-                          q=q, x0=X[:, 0], xf=X[:, -1], control_points=points)
+                          q=q, x0=X[:, 0], xf=X[:, -1], control_points=points,
+                          inequalities=[("arcs", grid.arc_rows(B), 0.0, np.inf)] if grid.switches else [])
         lower, upper = {}, {}
         lower["nodes"], upper["nodes"] = point_bounds(ocp, N, first=True, last=True)
         if self.midpoint_variables:
@@ -183,9 +184,8 @@ class LocalCollocation(Transcription):
         self._hold_bang_arcs(ocp, lower, upper)
         values = self._guess(ocp, guess)
         if grid.switches:
-            t0g, tfg = float(values["t0"]), float(values["tf"])
-            lower["jumps"], upper["jumps"] = (b[:, None] for b in grid.jump_bounds(t0g, tfg))
-            values["jumps"] = grid.jump_guess(t0g, tfg)[:, None]
+            lower["jumps"], upper["jumps"] = np.full((grid.switches, 1), -np.inf), np.full((grid.switches, 1), np.inf)
+            values["jumps"] = grid.jump_guess(float(values["t0"]), float(values["tf"]))[:, None]
         info = {"transcription": self.name, "nodes": N, "tau": tau, "interval_function": F}
         nlp = assemble(ocp, V, z, col, lower, upper, values, info)
         nlp.hess_lag = self._structured_hessian(ocp, nlp, F, X, U, mid, P, T, H, t0, tf)

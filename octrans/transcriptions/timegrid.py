@@ -22,9 +22,9 @@ import scipy.sparse as sp
 
 from ..sparse import scipy_to_casadi
 
-#: each free jump time may move at most this fraction of the way to its neighbouring arc
-#: boundaries (box bounds that keep the arcs ordered and non-degenerate)
-JUMP_WINDOW = 0.5
+#: the shortest arc between free jumps, as a fraction of the horizon: an arc the NLP would
+#: close keeps its nodes apart (and the mesh valid) at this length
+MIN_ARC = 1e-6
 
 
 @dataclass(frozen=True)
@@ -134,12 +134,10 @@ class TimeGrid:
             return ca.vertcat(t0, jumps, tf) if self.switches else ca.vertcat(t0, tf)
         return np.concatenate([[t0], np.ravel(jumps), [tf]])
 
-    def jump_bounds(self, t0: float, tf: float) -> tuple[np.ndarray, np.ndarray]:
-        """Box bounds of the jump times (user time): each may move :data:`JUMP_WINDOW` of the way
-        towards its neighbouring boundaries of the guess mesh."""
-        b = t0 + (tf - t0) * self.bounds
-        here = b[1:-1]
-        return here - JUMP_WINDOW * (here - b[:-2]), here + JUMP_WINDOW * (b[2:] - here)
+    def arc_rows(self, B):
+        """``B_{a+1} - B_a - MIN_ARC (tf - t0)`` for each arc: rows that must be >= 0 (linear in
+        the time variables), so the arcs keep their order and every node its place."""
+        return B[1:] - B[:-1] - MIN_ARC * (B[-1] - B[0])
 
     def jump_guess(self, t0: float, tf: float) -> np.ndarray:
         return t0 + (tf - t0) * self.bounds[1:-1]
