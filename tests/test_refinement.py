@@ -350,6 +350,17 @@ def test_refinement_tightens_the_solver_when_its_gap_is_large():
     assert before.solver_gap > GAP_SHARE * 1e-6 >= last.solver_gap
 
 
+def test_a_gap_left_open_by_the_mesh_limit_is_not_optimal():
+    """The same refinement stopped at 5 meshes: the estimate is met (9.9e-7) on the mesh whose
+    solver gap (2.9e-7) wanted the tighter re-solve, so the answer is optimal_inaccurate and says
+    why (before, it was optimal: the rigid tether's free-switch refinement ended so 0.012 km from
+    the converged boost)."""
+    sol = oc.solve(oc.problem("shared-capacity"), "hermite-simpson", tolerance=1e-6, max_mesh_iterations=5)
+    assert sol.error_estimate.max <= 1e-6
+    assert sol.status == oc.Status.OPTIMAL_INACCURATE
+    assert "complementarity gap" in sol.message and "max_mesh_iterations=5" in sol.message
+
+
 def _stub_solution(u):
     """A solution and an OCP with one control in [0, 1] and no costates (switches from the
     control alone)."""

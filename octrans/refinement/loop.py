@@ -155,12 +155,15 @@ class FreeSwitches:
         for name, arcs in wrongly_held(solution, solution._ocp, self.held).items():
             self.released.setdefault(name, []).extend(arcs)
         tau = self.mesh.tau
-        if not np.any(np.diff(tau) == 0):
-            self.held = {}
-            return self.cls(mesh=tau)
         held = bang_arcs(tau, switches, solution.t0, solution.tf)
-        self.held = release(held, tau, self.released, solution.t0, solution.tf)
-        return self.cls(mesh=tau, free_jumps=True, bang_arcs=self.held or None)
+        self.held = {name: v for name, v in release(held, tau, self.released, solution.t0, solution.tf).items()
+                     if np.isfinite(v).any()}
+        if not self.held:
+            # a free jump means a switch only beside a held control: with none, free jumps would
+            # let the controls beside them shape the mesh (separated HS went 3e-4 below the
+            # double integrator's optimum, cold, with its jump free and u free)
+            return self.cls(mesh=tau)
+        return self.cls(mesh=tau, free_jumps=True, bang_arcs=self.held)
 
     def jumps(self, solution) -> np.ndarray:
         tau = (solution.t - solution.t0) / (solution.tf - solution.t0)
@@ -251,6 +254,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
     sol, last_good, reason, note = solve_on(scheme, guess), None, "", ""
+    gap_open = False                   # the estimate met, the solver's gap not
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
     first = None                       # the mesh's first solve, while a tighter solver redoes it
     previous = np.inf                  # the last mesh's largest estimate
@@ -279,7 +283,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         if met and tighter is None:
             break
         if it == max_mesh_iterations - 1:
-            reason = f"max_mesh_iterations={max_mesh_iterations} reached"
+            reason, gap_open = _out_of_meshes(max_mesh_iterations, met, sol), met
             break
         if tighter is not None:
             first = FirstSolve(solve_on, sol, est, switches)
@@ -297,18 +301,30 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - t_start
     if last_good is not None:
-        _conclude(final, final is not sol, tolerance, reason, note)
+        _conclude(final, final is not sol or gap_open, tolerance, reason, note)
     return final
+
+
+def _out_of_meshes(max_mesh_iterations: int, met: bool, sol) -> str:
+    """Why the refinement stopped at its mesh limit; ``met``: the estimate met the tolerance, but
+    the solver's gap wants the tighter re-solve there is no iteration left for."""
+    reason = f"max_mesh_iterations={max_mesh_iterations} reached"
+    if met:
+        reason += (f" before the solver's complementarity gap ({solver_gap(sol):.1e} of the objective) could be "
+                   "closed by a tighter re-solve")
+    return reason
 
 
 def _conclude(final, superseded: bool, tolerance: float, reason: str, note: str):
     """The refined solution's status and message: ``optimal_inaccurate`` with the reached
-    estimate if it is above ``tolerance`` or a later mesh failed (``superseded``)."""
+    estimate if it is above ``tolerance``, or a later mesh failed or the solver's gap is still
+    open (``superseded``)."""
     reached = final.error_estimate.max
     if reached > tolerance or superseded:
         final.status = Status.OPTIMAL_INACCURATE
         final.success = True
-        final.message = (f"mesh refinement stopped at an error estimate of {reached:.3g} > tolerance "
+        relation = ">" if reached > tolerance else "<="
+        final.message = (f"mesh refinement stopped at an error estimate of {reached:.3g} {relation} tolerance "
                          f"{tolerance:.3g} ({reason or 'a later mesh failed'}); this is the last solved mesh. "
                          "Raise max_mesh_iterations= or max_nodes=, or start from a finer mesh.")
     else:
