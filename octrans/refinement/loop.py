@@ -155,7 +155,11 @@ class FreeSwitches:
         for name, arcs in wrongly_held(solution, solution._ocp, self.held).items():
             self.released.setdefault(name, []).extend(arcs)
         tau = self.mesh.tau
-        held = bang_arcs(tau, switches, solution.t0, solution.tf)
+        held = {}
+        if not has_singular_arc(solution, solution._ocp):
+            # beside a singular arc a held bang arc takes the wrong structure (catalyst mixing and
+            # Goddard's rocket with separated HS: optimal_inaccurate, 2.4e-4 off and estimate 9e-3)
+            held = bang_arcs(tau, switches, solution.t0, solution.tf)
         self.held = {name: v for name, v in release(held, tau, self.released, solution.t0, solution.tf).items()
                      if np.isfinite(v).any()}
         if not self.held:
