@@ -55,6 +55,8 @@ def cmd_solve(args) -> int:
     print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
     if args.tolerance is not None:
         mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
+    if args.free_switches:
+        mesh["free_switches"] = True
     compile_mode = {"auto": "auto", "on": True, "off": False, None: None}[args.compile]
     sol = api.solve(problem, transcription=args.transcription, solver=args.solver,
                     solver_options=dict(args.option or []), verbose=not args.quiet, compile=compile_mode, **mesh)
@@ -96,6 +98,7 @@ def mesh_table(sol) -> str:
     for i, r in enumerate(sol.mesh_history, 1):
         lines.append(f"{i:4d} {r.size:7d} {r.max_error:10.2e} {r.mean_error:10.2e} {r.objective:18.12g} "
                      f"{r.iterations:5d} {r.wall_time:9.3f} {r.switches:8d}"
+                     + ("  times free" if "times free" in r.mesh else "")
                      + ("  tighter solve" if r.tightened else "") + (", discarded" if r.discarded else ""))
     return "\n".join(lines)
 
@@ -159,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=None,
                    help="refine the mesh until the relative error estimate is below this (e.g. 1e-6)")
     p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes a refinement may solve")
+    p.add_argument("--free-switches", action="store_true",
+                   help="with --tolerance and a local scheme: switch times as NLP variables")
     p.add_argument("--compile", choices=("auto", "on", "off"), default=None,
                    help="compile the derivative kernels to machine code (default: OCTRANS_COMPILE, else auto)")
     p.add_argument("--plot", action="store_true",

@@ -123,3 +123,11 @@ def test_bad_free_switch_input_is_named():
         oc.solve(p, cls(mesh=_jump_mesh(11, 0.55), free_jumps=True, bang_arcs={"w": [1.0, -1.0]}))
     with pytest.raises(DefinitionError, match="bounds"):
         oc.solve(p, cls(mesh=_jump_mesh(11, 0.55), free_jumps=True, bang_arcs={"u": [2.0, -1.0]}))
+
+
+def test_cli_free_switches(capsys):
+    from octrans.cli import main
+
+    rc = main(["solve", "rocket-car", "--tolerance", "1e-6", "--free-switches", "-q"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "optimal" in out and "times free" in out
