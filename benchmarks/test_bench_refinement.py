@@ -6,9 +6,9 @@ puts the two side by side per problem and scheme; ``extra_info`` carries the rel
 against ``octrans_textbook.suite.SUITE``, the meshes, the final points and the status.
 """
 import pytest
+from octrans_textbook.suite import relative_error
 
 import octrans as oc
-from octrans_textbook.suite import relative_error
 
 PROBLEMS = ["double-integrator", "rocket-car", "free-flying-robot"]
 LOCAL = ["trapezoidal", "hermite-simpson", "hermite-simpson-separated"]

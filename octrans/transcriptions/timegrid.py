@@ -66,20 +66,22 @@ class TimeGrid:
     def __init__(self, tau: np.ndarray, free_jumps: bool = False):
         self.tau = np.asarray(tau, dtype=float)
         jump = np.flatnonzero(np.diff(self.tau) == 0) if free_jumps else np.zeros(0, int)
-        #: the intervals of zero length whose time is a variable, and the arc boundaries
+        #: the intervals of zero length whose time is a variable, and the arcs' normalised edges
+        #: on this mesh
         self.jump_intervals = jump
-        self.bounds = np.concatenate([[0.0], self.tau[jump], [1.0]])
+        self.edges = np.concatenate([[0.0], self.tau[jump], [1.0]])
         n_int = self.tau.size - 1
         arc = np.searchsorted(jump, np.arange(n_int), side="left")  # jumps strictly before k
         arc = arc + np.isin(np.arange(n_int), jump)                   # a jump interval opens its next arc
-        width = np.diff(self.bounds)[arc]
-        fl = (self.tau[:-1] - self.bounds[arc]) / width
-        fr = (self.tau[1:] - self.bounds[arc]) / width
+        width = np.diff(self.edges)[arc]
+        fl = (self.tau[:-1] - self.edges[arc]) / width
+        fr = (self.tau[1:] - self.edges[arc]) / width
         fl[jump] = fr[jump] = 0.0
         self._arc, self._fl, self._fr = arc, fl, fr
 
     @property
     def arcs(self) -> int:
+        """The number of arcs (one more than the free jumps)."""
         return self.switches + 1
 
     @property
@@ -140,4 +142,5 @@ class TimeGrid:
         return B[1:] - B[:-1] - MIN_ARC * (B[-1] - B[0])
 
     def jump_guess(self, t0: float, tf: float) -> np.ndarray:
-        return t0 + (tf - t0) * self.bounds[1:-1]
+        """The jump times of this mesh on ``[t0, tf]``."""
+        return t0 + (tf - t0) * self.edges[1:-1]
