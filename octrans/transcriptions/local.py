@@ -87,7 +87,11 @@ def _check_bang_arcs(bang_arcs, grid: TimeGrid) -> dict[str, np.ndarray]:
 
 
 class LocalCollocation(Transcription):
-    """Base of the local schemes: uniform (or user) mesh of ``nodes`` points on [t0, tf]."""
+    """Base of the local schemes: uniform (or user) mesh of ``nodes`` points on [t0, tf].
+
+    ``mesh=``: normalised node times; a time listed twice is a control jump.  ``free_jumps=True``
+    makes the jumps' times NLP variables (:mod:`.timegrid`), and ``bang_arcs={control: one value
+    per arc between them, NaN for free}`` holds controls at those values on the arcs."""
 
     mesh_arguments: ClassVar[tuple[str, ...]] = ("nodes", "mesh")
     default_mesh: ClassVar[dict] = {"nodes": 50}
