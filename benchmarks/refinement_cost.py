@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 import octrans as oc
+
 cases = [("brachistochrone", "trapezoidal"), ("double-integrator", "hermite-simpson"), ("hypersensitive", "hermite-simpson"),
          ("hypersensitive", "lgr"), ("orbit-raising", "hermite-simpson"), ("shared-capacity", "hermite-simpson"), ("rocket-car", "lgr")]
 if len(sys.argv) > 1: cases = [tuple(c.split(":")) for c in sys.argv[1:]]

@@ -39,9 +39,9 @@ def mesh(scheme: str, nodes: int = DEFAULT_NODES, segments: int = DEFAULT_SEGMEN
 def run_one(name: str, scheme: str, mesh_kw: dict[str, int], solver: str = "ipopt",
             time_limit: float = 60.0) -> dict[str, Any]:
     """Solve suite problem ``name`` with ``scheme``; a dict of the measured quantities (never raises)."""
-    import octrans as oc
     from octrans_textbook.suite import relative_error
 
+    import octrans as oc
     from octrans import registry
 
     solver, _, preset = solver.partition(":")  # "sqp:plain": the SQP's preset "plain"

@@ -11,12 +11,12 @@ import sys
 from pathlib import Path
 
 import pytest
-
-import octrans as oc
 from octrans_textbook.suite import SUITE, relative_error
 
+import octrans as oc
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from suite_table import SCHEMES, mesh  # noqa: E402
+from suite_table import SCHEMES, mesh
 
 TIME_LIMIT = 60.0  # IPOPT max_cpu_time per solve [s]
 

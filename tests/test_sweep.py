@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from octrans_example import zermelo_solution
 
 import octrans as oc
 from octrans.sweeps import Grid, ResultStore, parse_axis, parse_values
-from octrans_example import zermelo_solution
 
 #: Hermite–Simpson on 20 nodes solves Zermelo's constant-heading optimum to rounding (the
 #: heading is constant, so every scheme's interpolant is exact); measured 1e-12
@@ -369,7 +369,7 @@ def test_a_failing_report_keeps_the_solve(tmp_path, monkeypatch):
 
 
 def test_lost_tasks_are_retried_by_the_next_run(tmp_path, monkeypatch):
-    import octrans.sweeps.run as run
+    from octrans.sweeps import run
 
     def lost(task, options):
         raise RuntimeError("worker died")
