@@ -131,3 +131,17 @@ def test_cli_free_switches(capsys):
     rc = main(["solve", "rocket-car", "--tolerance", "1e-6", "--free-switches", "-q"])
     out = capsys.readouterr().out
     assert rc == 0 and "optimal" in out and "times free" in out
+
+
+def test_the_sqp_solves_free_jump_nlps_too():
+    """The same NLP through our SQP (its QPs see the arc rows and the time variables like any
+    other): the rocket car's final time to 1e-12, an active-set method sitting on the bounds
+    exactly (measured 8e-15), and the refinement with free switches in 2 meshes."""
+    p = oc.problem("rocket-car")
+    cls = lookup("transcription", "hermite-simpson")
+    sol = oc.solve(p, cls(mesh=_jump_mesh(21, 0.6), free_jumps=True, bang_arcs={"u": [-1.0, 1.0]}), solver="sqp")
+    assert sol.status.value == "optimal"
+    assert sol.objective == pytest.approx(T_FINAL, rel=1e-12)
+    refined = oc.solve(p, "hermite-simpson", tolerance=1e-6, free_switches=True, solver="sqp")
+    assert refined.status.value == "optimal" and len(refined.mesh_history) == 2
+    assert refined.objective == pytest.approx(T_FINAL, rel=1e-10)
