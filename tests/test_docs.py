@@ -6,7 +6,7 @@ import pytest
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 TUTORIALS = ["getting-started.md", "tether.md", "pseudospectral.md", "solvers.md", "comparison.md", "refinement.md",
-             "sweeps.md", "performance.md"]
+             "transcriptions.md", "sweeps.md", "performance.md"]
 
 
 def code_blocks(path: Path) -> list[str]:
