@@ -162,8 +162,8 @@ def solve(
     if sequence:
         return _solve_sequence(problem, transcription, sequence, solver=solver, solver_options=solver_options,
                                guess=guess, tolerance=tolerance, max_mesh_iterations=max_mesh_iterations,
-                               max_nodes=max_nodes, raise_on_failure=raise_on_failure, verbose=verbose,
-                               compile=compile)
+                               max_nodes=max_nodes, free_switches=free_switches, raise_on_failure=raise_on_failure,
+                               verbose=verbose, compile=compile)
     mesh_args = {"nodes": nodes, "segments": segments, "degree": degree, "breaks": breaks, "mesh": mesh}
     scheme = _transcription(transcription, mesh_args)
     options = dict(solver_options or {})
@@ -171,9 +171,7 @@ def solve(
         options.setdefault("verbose", True)
     nlp_solver = _solver(solver, options, problem)
     compile_mode = kernels.resolve_mode(compile)
-    if tolerance is not None:
-        _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes)
-    _check_free_switches(free_switches, scheme, tolerance)
+    _check_refinement(scheme, tolerance, max_mesh_iterations, max_nodes, free_switches)
     ocp = problem.compile()
     if tolerance is None:
         sol = _solve_mesh(ocp, scheme, nlp_solver, guess, compile_mode)
@@ -226,6 +224,13 @@ def _solve_sequence(problem, transcription, sequence: list[int], *, guess, raise
     return sol
 
 
+def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes, free_switches) -> None:
+    """The refinement's arguments (``tolerance=None``: a single solve, with ``free_switches`` off)."""
+    _check_free_switches(free_switches, scheme, tolerance)
+    if tolerance is not None:
+        _check_tolerance(scheme, tolerance, max_mesh_iterations, max_nodes)
+
+
 def _check_free_switches(free_switches, scheme: Transcription, tolerance) -> None:
     if not isinstance(free_switches, bool):
         raise DefinitionError(f"free_switches must be True or False, got {free_switches!r}")
@@ -239,7 +244,7 @@ def _check_free_switches(free_switches, scheme: Transcription, tolerance) -> Non
                               f"hermite-simpson-separated); {scheme.name!r} places switches as segment breaks")
 
 
-def _check_refinement(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes) -> None:
+def _check_tolerance(scheme: Transcription, tolerance, max_mesh_iterations, max_nodes) -> None:
     if isinstance(tolerance, bool) or not isinstance(tolerance, numbers.Real):
         raise DefinitionError(f"tolerance must be a positive number (e.g. 1e-6), got {tolerance!r}")
     if not math.isfinite(tolerance) or tolerance <= 0:

@@ -145,3 +145,10 @@ def test_the_sqp_solves_free_jump_nlps_too():
     refined = oc.solve(p, "hermite-simpson", tolerance=1e-6, free_switches=True, solver="sqp")
     assert refined.status.value == "optimal" and len(refined.mesh_history) == 2
     assert refined.objective == pytest.approx(T_FINAL, rel=1e-10)
+
+
+def test_mesh_sequencing_passes_free_switches_on():
+    """``nodes=[...]`` with ``tolerance=`` refines each mesh of the sequence: with free switches
+    too (they had been dropped on that path)."""
+    sol = oc.solve(oc.problem("rocket-car"), "hermite-simpson", nodes=[30, 50], tolerance=1e-6, free_switches=True)
+    assert sol.status.value == "optimal" and "times free" in sol.mesh_history[-1].mesh

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..transcriptions.timegrid import TimeGrid
 from .error import hamiltonian_derivatives
 
 #: a control within this fraction of its range from a bound is at the bound: loose, because an
@@ -180,9 +181,8 @@ def _run_ends(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _run_lengths(lab: np.ndarray) -> np.ndarray:
     """The length of the run of equal labels each node belongs to."""
-    starts = np.flatnonzero(np.concatenate([[True], lab[1:] != lab[:-1]]))
-    lengths = np.diff(np.concatenate([starts, [lab.size]]))
-    return np.repeat(lengths, lengths)
+    first, last = _run_ends(lab)
+    return last - first + 1
 
 
 def unused_jumps(solution, ocp, placed: np.ndarray) -> np.ndarray:
@@ -280,10 +280,9 @@ def bang_arcs(tau: np.ndarray, switches: list[Switch], t0: float, tf: float) -> 
     the arc that ends at its jump and its ``after`` on the arc that starts there, each where
     that arc lies within the switch's bang arcs (``since``, ``until``).  An arc two switches
     give different values stays free."""
-    span = tf - t0
-    jumps = t0 + span * tau[:-1][np.diff(tau) == 0]
-    B = np.concatenate([[t0], jumps, [tf]])
-    slack = 1e-9 * abs(span)
+    B = _arc_edges(tau, t0, tf)
+    jumps = B[1:-1]
+    slack = 1e-9 * abs(tf - t0)
     held: dict[str, np.ndarray] = {}
     for s in switches:
         if s.chatter or not jumps.size:
@@ -308,10 +307,9 @@ def wrongly_held(solution, ocp, held: dict[str, np.ndarray]) -> dict[str, list[t
     result, nlp = solution.nlp_result, solution._nlp
     if not held or result is None or result.lam_x is None:
         return {}
-    T = solution.t
-    jump = np.flatnonzero(np.diff(T) == 0)
-    arc = np.searchsorted(jump, np.arange(T.size), side="left")      # a node after k jumps is in arc k
-    B = np.concatenate([[T[0]], T[jump], [T[-1]]])
+    t0, tf = float(solution.t[0]), float(solution.t[-1])
+    grid = TimeGrid((solution.t - t0) / (tf - t0), free_jumps=True)
+    arc, B = grid.node_arc, t0 + (tf - t0) * grid.edges
     lam = nlp.variables.unpack(np.asarray(result.lam_x, dtype=float), "nodes", unscale=False)
     out: dict[str, list[tuple[float, float]]] = {}
     for name, values in held.items():
@@ -331,8 +329,7 @@ def release(held: dict[str, np.ndarray], tau: np.ndarray, released: dict[str, li
             tf: float) -> dict[str, np.ndarray]:
     """``held`` (per-arc values on the mesh ``tau``) free (NaN) on every arc that overlaps an arc
     in ``released`` of the same control (user time)."""
-    jumps = t0 + (tf - t0) * tau[:-1][np.diff(tau) == 0]
-    B = np.concatenate([[t0], jumps, [tf]])
+    B = _arc_edges(tau, t0, tf)
     out = {}
     for name, values in held.items():
         values = values.copy()
@@ -340,3 +337,8 @@ def release(held: dict[str, np.ndarray], tau: np.ndarray, released: dict[str, li
             values[(B[:-1] < b) & (B[1:] > a)] = np.nan
         out[name] = values
     return out
+
+
+def _arc_edges(tau: np.ndarray, t0: float, tf: float) -> np.ndarray:
+    """``[t0, jumps..., tf]`` (user time) of the mesh ``tau``: the arcs between its jumps."""
+    return t0 + (tf - t0) * TimeGrid(tau, free_jumps=True).edges

@@ -174,7 +174,7 @@ class LocalCollocation(Transcription):
         if self.midpoint_variables:
             M = V.symbolic(z, "mid")
             mid = [M[:nx, :], M[nx:, :]]
-            points.append(Points(mid[0], mid[1], grid.midpoint.value(B)))
+            points.append(Points(mid[0], mid[1], _midpoint_times(T)))
         G, Q = F.map(N - 1)(X[:, :-1], U[:, :-1], X[:, 1:], U[:, 1:], *mid,
                             ca.repmat(P, 1, N - 1), T[:, :-1], H)
         q = ca.sum2(Q) if ocp.nq else ca.MX(0, 1)
@@ -251,7 +251,7 @@ class LocalCollocation(Transcription):
         if self.midpoint_variables:
             km = np.arange(N - 1)
             sets.append((self._node_block(ocp, V, km, 0, nx, "mid"), self._node_block(ocp, V, km, nx, nw, "mid"),
-                         self.grid.midpoint.block(B_index, ocp.t_scale), 0.5 * (T[:, :-1] + T[:, 1:]), *mid))
+                         self.grid.midpoint.block(B_index, ocp.t_scale), _midpoint_times(T), *mid))
         return sets
 
     def _local_interval(self, F: ca.Function, dim: int):
@@ -382,6 +382,11 @@ class LocalCollocation(Transcription):
         phi = ca.SX.sym("phi", ocp.nq)
         lag = ca.dot(mu, G) + (ca.dot(phi, Q) if ocp.nq else 0)
         return ca.Function("dl", ins + [mu, phi], [ca.gradient(lag, ins[0]), ca.gradient(lag, ins[2])])
+
+
+def _midpoint_times(T):
+    """The interval midpoints' times (1 x N-1) from the node times (a jump's is the jump time)."""
+    return 0.5 * (T[:, :-1] + T[:, 1:])
 
 
 def node_costates(lam_minus, lam_plus, h_left, h_right) -> np.ndarray:

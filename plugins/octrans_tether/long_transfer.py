@@ -27,7 +27,7 @@ PAPER_DENSITY = 4.0
 def default_nodes(final_time: float, librations: bool) -> int:
     """Nodes for a horizon: the paper's density for the rigid cases, twice it when librating
     (``tau_f = 1000``: 4000 and 8000 nodes)."""
-    return int(math.ceil(PAPER_DENSITY * final_time * (2 if librations else 1)))
+    return math.ceil(PAPER_DENSITY * final_time * (2 if librations else 1))
 
 
 def per_orbit_km(problem, sol, final_time: float) -> float:
@@ -42,7 +42,7 @@ def long_case(maneuver: str, librations: bool, final_time: float, nodes: int, *,
     sol = oc.solve(problem, "hermite-simpson", nodes=nodes, solver=solver, solver_options=solver_options,
                    verbose=verbose)
     short = oc.problem("tether", maneuver=maneuver, librations=librations)
-    short_sol = oc.solve(short, "hermite-simpson", nodes=max(int(round(nodes * 100.0 / final_time)), 50),
+    short_sol = oc.solve(short, "hermite-simpson", nodes=max(round(nodes * 100.0 / final_time), 50),
                          solver=solver, solver_options=solver_options)
     check = sol.verify()
     return {
