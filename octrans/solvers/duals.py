@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import lsmr, splu
+from scipy.sparse.linalg import lsmr
+
+from .bordered import factorise
 
 #: a row or variable within this (relative) distance of a bound counts as active there
 ACTIVE = 1e-7
@@ -21,7 +23,7 @@ ACTIVE = 1e-7
 LSMR_ITERATIONS = 200
 LSMR_TOLERANCE = 1e-8
 #: up to this many unknowns (variables + active rows + active bounds) the estimate is solved
-#: exactly (_direct), above it by LSMR.  Measured, the IPOPT iterations of a new mesh with the exact estimate ->
+#: exactly (augmented_least_squares), above it by LSMR.  Measured, the IPOPT iterations of a new mesh with the exact estimate ->
 #: with LSMR's: hypersensitive HS 100 -> 200 nodes 70 -> 90, orbit raising HS 200 -> 400 5 -> 5,
 #: rigid tether 400 -> 800 18 -> 30, but librating tether 400 -> 800 140 -> 40 (another basin);
 #: the bound keeps the librating tether (4400 variables and 4004 rows at 400 nodes: 8404 unknowns
@@ -40,7 +42,7 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     and ``g(z)`` (see the module docstring); None where the system cannot be solved.
 
     The least-squares problem ``min |grad + M' y|`` over the active rows and bounds ``M`` is
-    solved exactly (:func:`_direct`) up to :data:`DIRECT_MAX` unknowns, and above that by LSMR
+    solved exactly (:func:`augmented_least_squares`) up to :data:`DIRECT_MAX` unknowns, and above that by LSMR
     (Fong & Saunders, *SIAM J. Sci. Comput.* 33, 2011), at most :data:`LSMR_ITERATIONS` steps:
     a warm start needs the multipliers' size and sign, not their digits.  (Measured: the normal
     equations ``M M'``, dense through a free final time's column, ran out of memory on linear
@@ -57,7 +59,7 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     if k == 0:
         return lam_g, lam_x
     grad = np.asarray(grad, dtype=float)
-    y = _direct(M, grad) if n + k <= DIRECT_MAX else None
+    y = augmented_least_squares(M, grad) if n + k <= DIRECT_MAX else None
     if y is None:
         y = lsmr(M.T, -grad, atol=LSMR_TOLERANCE, btol=LSMR_TOLERANCE, maxiter=LSMR_ITERATIONS)[0]
     if not np.all(np.isfinite(y)):
@@ -69,19 +71,22 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     return lam_g, lam_x
 
 
-def _direct(M: sp.csc_matrix, grad: np.ndarray) -> np.ndarray | None:
+def augmented_least_squares(M: sp.spmatrix, grad: np.ndarray, delta: float | None = None) -> np.ndarray | None:
     """``argmin |grad + M' y|`` by a sparse LU of the augmented system ``[[I, M'], [M, -delta I]]
     [r; -y] = [grad; 0]`` (Björck, *Numerical Methods for Least Squares Problems*, 1996,
-    Sec. 2.5; ``delta``, :data:`AUGMENTED_DELTA` relative, regularises dependent active rows);
-    None where SuperLU fails."""
+    Sec. 2.5; ``delta``, by default :data:`AUGMENTED_DELTA` relative, regularises dependent
+    rows).  Not the normal equations ``M M'``, which a dense column of ``M`` (a free final time)
+    fills in; the augmented system keeps it as one dense row and column (:mod:`.bordered`).
+    None where the LU fails."""
     n, k = M.shape[1], M.shape[0]
-    delta = AUGMENTED_DELTA * max(1.0, float(abs(M).max()) ** 2 if M.nnz else 1.0)
+    if delta is None:
+        delta = AUGMENTED_DELTA * max(1.0, float(abs(M).max()) ** 2 if M.nnz else 1.0)
     K = sp.bmat([[sp.identity(n), M.T], [M, -delta * sp.identity(k)]], format="csc")
     try:
-        sol = splu(K).solve(np.concatenate([grad, np.zeros(k)]))
+        sol = factorise(K).solve(np.concatenate([grad, np.zeros(k)]))
     except RuntimeError:
         return None
-    return -sol[n:]
+    return -sol[n:] if np.all(np.isfinite(sol)) else None
 
 
 def _active(v, lo, hi) -> tuple[np.ndarray, np.ndarray]:

@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..sparse import FixedPattern
+from .bordered import BorderedLU, factorise
 
 INF = 1e30
 
@@ -328,10 +329,16 @@ class FaceSolver:
         K0 = sp.bmat([[Pf, Awf.T], [Awf, None]], format="csc")
         rhs = np.concatenate([-self.q[free] - Pxs[free], bvals[idx] - Aw @ xs])
         try:
-            lu = splu(K)
+            lu = factorise(K)
         except RuntimeError:
             return "failed"
         sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
+        if isinstance(lu, BorderedLU) and not (np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs)):
+            # the border's elimination lost accuracy (a near-singular sparse part): SuperLU on all
+            try:
+                sol, res = refine(splu(K).solve, K0.__matmul__, rhs, steps=3)
+            except RuntimeError:
+                return "failed"
         if not np.all(np.isfinite(sol)):
             return "failed"
         return "singular" if res > SOLVE_TOL * _scale(rhs) else sol

@@ -11,6 +11,10 @@ import scipy.sparse as sp
 from ...kkt import KKTResiduals, kkt_residuals
 from ...nlp import NLP
 from ...sparse import NumericFunction, pattern_of
+from ..bordered import solve_normal_equations
+
+#: the first multipliers' regularisation of ``J J'`` (absolute): dependent rows stay solvable
+LEAST_SQUARES_DELTA = 1e-8
 
 
 def csc_pattern(sparsity) -> sp.csc_matrix:
@@ -90,13 +94,12 @@ class Evaluator:
         return Iterate(z, f, g, grad, J, lam_g, lam_x, self.kkt(z, g, grad, J, lam_g, lam_x))
 
     def least_squares_multipliers(self, grad, J) -> np.ndarray:
-        """``argmin |grad f + J' lam|`` (N&W Eq. 18.21), the usual first multiplier estimate."""
-        from scipy.sparse.linalg import splu
-
-        K = sp.csc_matrix(J @ J.T + 1e-8 * sp.identity(self.m))
+        """``argmin |grad f + J' lam|`` (N&W Eq. 18.21), the usual first multiplier estimate, by
+        the normal equations regularised by LEAST_SQUARES_DELTA; zeros where they cannot be
+        solved."""
         try:
-            lam = splu(K).solve(-(J @ grad))
-        except RuntimeError:
+            lam = solve_normal_equations(J, -(J @ grad), LEAST_SQUARES_DELTA)
+        except (RuntimeError, np.linalg.LinAlgError):
             return np.zeros(self.m)
         return lam if np.all(np.isfinite(lam)) else np.zeros(self.m)
 
