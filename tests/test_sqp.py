@@ -8,7 +8,7 @@ import scipy.sparse as sp
 
 import octrans as oc
 from octrans.nlp import NLP, Layout
-from octrans.solvers.convexify import Convexifier, is_positive_definite
+from octrans.solvers.convexify import Convexifier, DefinitenessTest, is_positive_definite
 from octrans.solvers.qp import INF, FaceKKT, OSQPBackend, primal_active_set, primal_dual_active_set, qp_residual
 from octrans.solvers.sqp import SQP
 
@@ -733,6 +733,30 @@ def test_positive_definiteness_from_the_ldl_inertia_matches_the_eigenvalues():
         assert is_positive_definite(sp.csc_matrix(M)) == expected
         outcomes.add(expected)
     assert outcomes == {True, False} and is_positive_definite(sp.csc_matrix((0, 0)))
+
+
+def test_definiteness_on_a_fixed_pattern_matches_the_eigenvalues():
+    """The refactorising test (one QDLDL symbolic analysis, then numeric updates) decides as the
+    smallest eigenvalue does, on 200 matrices of one pattern taken in turn, singular ones (a zero
+    row and column: a zero pivot) among them, and on one outside the pattern."""
+    rng = np.random.default_rng(1)
+    n = 12
+    mask = np.abs(rng.normal(size=(n, n))) > 0.8
+    mask = mask | mask.T | np.eye(n, dtype=bool)
+    test = DefinitenessTest(sp.csc_matrix(mask.astype(float)))
+    outcomes = set()
+    for k in range(200):
+        M = rng.normal(size=(n, n)) * mask
+        M = (M + M.T) / 2 + rng.normal(loc=2.0, scale=2.0) * np.eye(n)
+        singular = k % 7 == 0
+        if singular:  # (eigvalsh may put its zero eigenvalue at +1e-17)
+            j = int(rng.integers(n))
+            M[j, :] = M[:, j] = 0.0
+        expected = not singular and bool(np.linalg.eigvalsh(M).min() > 0)
+        assert test(sp.csc_matrix(M)) == expected
+        outcomes.add(expected)
+    assert outcomes == {True, False}
+    assert test(sp.csc_matrix(np.ones((n, n)) + n * np.eye(n)))  # outside the pattern: the one-off test
 
 
 def test_hypersensitive_needs_the_inertia_corrected_kkt_step():

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..sparse import FixedPattern
+
 
 @dataclass
 class Modification:
@@ -66,6 +68,35 @@ def is_positive_definite(M: sp.spmatrix) -> bool:
     return bool(np.all(np.isfinite(D)) and np.all(D > 0))
 
 
+class DefinitenessTest:
+    """:func:`is_positive_definite` for matrices on one fixed pattern (the SQP's Hessians): QDLDL's
+    ordering and symbolic analysis once, then one numeric refactorisation per test (orbit raising,
+    trapezoidal 200 nodes: 0.4 ms against 3.5 ms a test).  A matrix outside the pattern takes
+    the one-off test."""
+
+    def __init__(self, pattern: sp.spmatrix):
+        self.fixed = FixedPattern(sp.triu(pattern))
+        self.solver = None
+
+    def __call__(self, M: sp.spmatrix) -> bool:
+        import qdldl
+
+        try:
+            values = self.fixed.values(M, upper=True)
+        except ValueError:
+            return is_positive_definite(M)
+        U = sp.csc_matrix((values, self.fixed.indices, self.fixed.indptr), shape=self.fixed.shape)
+        if self.solver is None:
+            try:
+                self.solver = qdldl.Solver(U, upper=True)
+            except (RuntimeError, ValueError):  # a zero pivot: not positive definite
+                return False
+        else:  # (a zero pivot leaves a zero in D: measured, no stale factors)
+            self.solver.update(U, upper=True)
+        D = self.solver.factors()[1]
+        return bool(np.all(np.isfinite(D)) and np.all(D > 0))
+
+
 def symmetric_from_upper(U: sp.spmatrix) -> sp.csc_matrix:
     U = sp.csc_matrix(U)
     return sp.csc_matrix(U + U.T - sp.diags(U.diagonal()))
@@ -74,9 +105,12 @@ def symmetric_from_upper(U: sp.spmatrix) -> sp.csc_matrix:
 class Convexifier:
     """Positive-definite modification of a sequence of ``n x n`` Hessians."""
 
-    def __init__(self, n: int, delta: float = 1e-8):
+    def __init__(self, n: int, delta: float = 1e-8, pattern: sp.spmatrix | None = None):
+        """``pattern``: one that holds every matrix tested (``H``, ``J_E' J_E`` and the identity),
+        for :class:`DefinitenessTest`."""
         self.n = n
         self.delta = delta
+        self.positive_definite = DefinitenessTest(pattern) if pattern is not None else is_positive_definite
         self.last_shift = 0.0
         self.last_rho = 0.0
         self.last_method = "none"
@@ -92,7 +126,7 @@ class Convexifier:
         # is a sparse factorisation) and re-try the cheaper modifications every fifth call
         self.calls_since_shift += 1
         shortcut = self.last_method == "shift" and self.calls_since_shift % 5 != 0
-        if not shortcut and is_positive_definite(H + delta * eye):
+        if not shortcut and self.positive_definite(H + delta * eye):
             self.last_shift /= 4
             self.last_method = "none"
             return H + delta * eye, Modification("none")
@@ -105,7 +139,7 @@ class Convexifier:
             rho = start
             while not shortcut and rho <= 1e10 * rho0:  # near-singular reduced Hessians (bang-bang problems) need a large rho
                 M = H + rho * JtJ + delta * eye
-                if is_positive_definite(M):
+                if self.positive_definite(M):
                     self.last_rho, self.last_method = rho, "rho"
                     return M, Modification("rho", rho=rho)
                 rho *= 100
@@ -118,7 +152,7 @@ class Convexifier:
         tau = max(tau, 1e-12 * scale)
         for _ in range(40):
             M = base + (tau + delta) * eye
-            if is_positive_definite(M):
+            if self.positive_definite(M):
                 if self.last_method != "shift":
                     self.calls_since_shift = 0
                 self.last_shift, self.last_method = tau, "shift"

@@ -31,10 +31,10 @@ class ExactHessian:
 
     def __init__(self, ev: Evaluator):
         self.ev = ev
-        self.convexify = Convexifier(ev.n)
         J_E = ev.J_pattern[np.flatnonzero(ev.eq)]
         self.pattern = sp.triu(abs(symmetric_from_upper(ev.H_pattern)) + abs(J_E.T @ J_E) + sp.identity(ev.n),
                                format="csc")
+        self.convexify = Convexifier(ev.n, pattern=self.pattern)
         self.modifications = 0
 
     def exact(self, it: Iterate) -> tuple[sp.csc_matrix, float]:
