@@ -806,3 +806,14 @@ def test_singular_arc_of_catalyst_mixing_converges(scheme, mesh):
     assert sol.status == oc.Status.OPTIMAL, sol.message
     assert sol.objective <= ipopt.objective + 1e-6 * abs(ipopt.objective)
     assert sol.stats["iterations"] < 100
+
+
+def test_shuttle_with_lg_and_its_free_final_time_converges():
+    """The shuttle's re-entry (Betts Sec. 6.1) with LG, 40 x 5: the final time's column is dense,
+    and before the bordered LU the face steps' SuperLU fallbacks filled in (the solve ran out
+    of time at 60 s after 30 iterations). Now it converges to IPOPT's optimum."""
+    p = oc.problem("shuttle-reentry")
+    ip = oc.solve(p, "lg", segments=40, degree=5)
+    sq = oc.solve(p, "lg", segments=40, degree=5, solver="sqp", solver_options={"time_limit": 60.0})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
