@@ -64,14 +64,10 @@ class QPSolver:
         self.face_delta = 0.0
         self.time = 0.0
 
-    def _backend(self, P_pattern, A_pattern):
-        """OSQP with its own polish only where ours does not follow (``polish=False``): ours starts
-        from OSQP's iterate and solves the same reduced KKT system exactly, so OSQP's costs a
-        factorisation for nothing (session 10, five restoration-heavy suite cells: the same
-        iterations, 17-44 % less OSQP time)."""
+    def _backend(self, P_pattern, A_pattern, polishing: bool = True):
         if self.s.qp_solver == "cvxpy":
             return CvxpyBackend(self.s.cvxpy_solver)
-        return OSQPBackend(P_pattern, A_pattern, max_iter=self.s.qp_max_iter, polishing=not self.s.polish)
+        return OSQPBackend(P_pattern, A_pattern, max_iter=self.s.qp_max_iter, polishing=polishing)
 
     def solve(self, P, q, A, l, u, x0, y0, eps, *, backend=None, polish: bool = True,
               bound_rows: int | None = None, kkt: FaceKKT | None = None) -> QPResult:
