@@ -70,9 +70,9 @@ def is_positive_definite(M: sp.spmatrix) -> bool:
 
 class DefinitenessTest:
     """:func:`is_positive_definite` for matrices on one fixed pattern (the SQP's Hessians): QDLDL's
-    ordering and symbolic analysis once, then one numeric refactorisation per test (orbit raising,
-    trapezoidal 200 nodes: 0.4 ms against 3.5 ms a test).  A matrix outside the pattern takes
-    the one-off test."""
+    ordering and symbolic analysis once, then one numeric refactorisation per test (one of orbit
+    raising's Hessians, trapezoidal 200 nodes: 0.9 ms against 3.8 ms a test).  A matrix outside
+    the pattern takes the one-off test."""
 
     def __init__(self, pattern: sp.spmatrix):
         self.fixed = FixedPattern(sp.triu(pattern))
