@@ -28,8 +28,8 @@ DENSE_FACTOR, DENSE_MIN = 10.0, 50
 #: at most this many dense rows/columns are split off (each costs one solve with ``B``); more,
 #: and the matrix is not a sparse one with a border
 BORDER_MAX = 20
-#: a Schur complement whose reciprocal condition estimate is below this: ``B`` was near
-#: singular, and the plain LU of ``K`` is used instead
+#: a Schur complement whose smallest LU pivot is below this share of its largest: ``B`` was
+#: near singular, and the plain LU of ``K`` is used instead
 SCHUR_RCOND_MIN = 1e-14
 
 

@@ -71,16 +71,15 @@ def least_squares_duals(grad, J, g, z, lbz, ubz, lbg, ubg) -> tuple[np.ndarray, 
     return lam_g, lam_x
 
 
-def augmented_least_squares(M: sp.spmatrix, grad: np.ndarray, delta: float | None = None) -> np.ndarray | None:
+def augmented_least_squares(M: sp.spmatrix, grad: np.ndarray) -> np.ndarray | None:
     """``argmin |grad + M' y|`` by a sparse LU of the augmented system ``[[I, M'], [M, -delta I]]
     [r; -y] = [grad; 0]`` (Björck, *Numerical Methods for Least Squares Problems*, 1996,
-    Sec. 2.5; ``delta``, by default :data:`AUGMENTED_DELTA` relative, regularises dependent
-    rows).  Not the normal equations ``M M'``, which a dense column of ``M`` (a free final time)
-    fills in; the augmented system keeps it as one dense row and column (:mod:`.bordered`).
-    None where the LU fails."""
+    Sec. 2.5; ``delta``, :data:`AUGMENTED_DELTA` relative, regularises dependent rows).  Not
+    the normal equations ``M M'``, which a dense column of ``M`` (a free final time) fills in;
+    the augmented system keeps it as one dense row and column (:mod:`.bordered`).  None where
+    the LU fails."""
     n, k = M.shape[1], M.shape[0]
-    if delta is None:
-        delta = AUGMENTED_DELTA * max(1.0, float(abs(M).max()) ** 2 if M.nnz else 1.0)
+    delta = AUGMENTED_DELTA * max(1.0, float(abs(M).max()) ** 2 if M.nnz else 1.0)
     K = sp.bmat([[sp.identity(n), M.T], [M, -delta * sp.identity(k)]], format="csc")
     try:
         sol = factorise(K).solve(np.concatenate([grad, np.zeros(k)]))
