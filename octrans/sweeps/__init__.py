@@ -97,5 +97,14 @@ def _check_time_limit(time_limit, grid: Grid) -> None:
                              "time_limit= cannot be applied to its cells")
 
 
-__all__ = ["sweep", "SweepResult", "SweepError", "Grid", "Cell", "ResultStore", "SOLVE_AXES", "parse_axis",
-           "parse_values"]
+__all__ = [
+    "SOLVE_AXES",
+    "Cell",
+    "Grid",
+    "ResultStore",
+    "SweepError",
+    "SweepResult",
+    "parse_axis",
+    "parse_values",
+    "sweep",
+]

@@ -87,7 +87,7 @@ def _range(name: str, text: str, parts: list[str]) -> tuple:
     else:
         raise DefinitionError(f"--param {name}={text}: the fourth field of a range may only be 'log', got {spacing!r}")
     if isinstance(start, int) and isinstance(stop, int) and np.allclose(values, np.round(values)):
-        return tuple(int(round(v)) for v in values)
+        return tuple(round(float(v)) for v in values)  # an int with numpy 1.x too
     return tuple(_rounded(float(v)) for v in values)
 
 
@@ -216,7 +216,6 @@ def _check_setting(name: str, value: Any) -> None:
     elif name in ("nodes", "segments", "degree"):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
             raise DefinitionError(f"{name} must be a positive integer, got {value!r}")
-    elif name == "tolerance":
-        if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)
-                                  or not math.isfinite(value) or value <= 0):
-            raise DefinitionError(f"tolerance must be a positive number (or None: no refinement), got {value!r}")
+    elif name == "tolerance" and value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)
+                                                         or not math.isfinite(value) or value <= 0):
+        raise DefinitionError(f"tolerance must be a positive number (or None: no refinement), got {value!r}")

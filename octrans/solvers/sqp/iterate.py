@@ -96,7 +96,9 @@ class Evaluator:
     def least_squares_multipliers(self, grad, J) -> np.ndarray:
         """``argmin |grad f + J' lam|`` (N&W Eq. 18.21), the usual first multiplier estimate, by
         the normal equations regularised by LEAST_SQUARES_DELTA; zeros where they cannot be
-        solved."""
+        solved.  Not :func:`..duals.augmented_least_squares`: the same estimate to rounding, but
+        on the hypersensitive problem (HS 200) the SQP started from its rounding ended
+        ``line_search_failed`` (tests/test_sqp.py), from this one ``optimal``."""
         try:
             lam = solve_normal_equations(J, -(J @ grad), LEAST_SQUARES_DELTA)
         except (RuntimeError, np.linalg.LinAlgError):
