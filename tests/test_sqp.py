@@ -808,6 +808,21 @@ def test_singular_arc_of_catalyst_mixing_converges(scheme, mesh):
     assert sol.stats["iterations"] < 100
 
 
+def test_free_flying_robot_with_lgr_converges_to_ipopts_optimum():
+    """The free-flying robot (Betts Ex. 6.13), LGR 40 x 5: its controls' reduced Hessian is
+    indefinite, no augmented-Lagrangian weight makes it positive definite, and the shift on
+    ``H + rho J_E'J_E`` with ``rho`` capped at 1e2 rho0 was ~0.05: every step damped, 300
+    iterations (``max_iterations``) 9.6e-4 short of IPOPT's optimum.  With the cap at 1e4 rho0
+    (``convexify.SHIFT_RHO``) it converges (78 iterations measured) to IPOPT's optimum or
+    better."""
+    p = oc.problem("free-flying-robot")
+    ip = oc.solve(p, "lgr", segments=40, degree=5)
+    sq = oc.solve(p, "lgr", segments=40, degree=5, solver="sqp", solver_options={"time_limit": 60.0})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective <= ip.objective * (1 + 1e-6)
+    assert sq.stats["iterations"] < 200
+
+
 def test_shuttle_with_lg_and_its_free_final_time_converges():
     """The shuttle's re-entry (Betts Sec. 6.1) with LG, 40 x 5: the final time's column is dense,
     and before the bordered LU the face steps' SuperLU fallbacks filled in (the solve ran out

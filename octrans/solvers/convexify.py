@@ -102,6 +102,19 @@ def symmetric_from_upper(U: sp.spmatrix) -> sp.csc_matrix:
     return sp.csc_matrix(U + U.T - sp.diags(U.diagonal()))
 
 
+#: the augmented-Lagrangian weight is tried up to RHO_MAX rho0 (``rho0 = |H| / |J_E'J_E|``;
+#: bang-bang problems' near-singular reduced Hessians need a large one)
+RHO_MAX = 1e10
+#: where no weight makes the Hessian positive definite, the shift is added to ``H + rho J_E'J_E``
+#: with ``rho`` the last one tried but at most SHIFT_RHO rho0.  The larger ``rho``, the smaller the
+#: shift that damps the step in the free directions the constraints do not hold.  Measured on the
+#: published-problem suite (``benchmarks/sqp_suite.py``, 89 cells): 1e2 solved 79 (the
+#: free-flying robot's shifts tau ~ 0.05 crept to 300 iterations with separated HS, LGR and LG),
+#: 1e4 solves 82 (those three, and orbit raising in 37-52 iterations instead of 45-129), 1e6
+#: the same cells with the brachistochrone's LGL taking 36 iterations instead of 22.
+SHIFT_RHO = 1e4
+
+
 class Convexifier:
     """Positive-definite modification of a sequence of ``n x n`` Hessians."""
 
@@ -137,13 +150,13 @@ class Convexifier:
             rho0 = scale / jscale
             start = max(rho0, self.last_rho / 10) if self.last_rho else rho0
             rho = start
-            while not shortcut and rho <= 1e10 * rho0:  # near-singular reduced Hessians (bang-bang problems) need a large rho
+            while not shortcut and rho <= RHO_MAX * rho0:
                 M = H + rho * JtJ + delta * eye
                 if self.positive_definite(M):
                     self.last_rho, self.last_method = rho, "rho"
                     return M, Modification("rho", rho=rho)
                 rho *= 100
-            rho = self.last_rho = (self.last_rho or 1e2 * rho0) if shortcut else min(rho, 1e2 * rho0)
+            rho = self.last_rho = (self.last_rho or SHIFT_RHO * rho0) if shortcut else min(rho, SHIFT_RHO * rho0)
             base = H + rho * JtJ
         else:
             rho = 0.0
