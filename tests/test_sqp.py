@@ -66,6 +66,18 @@ def test_convexify_coupled_uses_augmented_lagrangian_then_shift():
     assert np.linalg.eigvalsh(P2.toarray()).min() > 0
 
 
+def test_convexify_shift_is_within_a_small_factor_of_the_smallest():
+    """A diagonal Hessian with smallest eigenvalue -0.37 and no constraints needs a shift just
+    above 0.37.  The search tries 1e-4 |H|, x100 each (1e-4, 1e-2, 1: the last passes, 2.7x the
+    smallest); the log-bisection of [1e-2, 1] then brings it within 100^(1/8) = 1.78."""
+    n = 50
+    H = sp.diags(np.r_[np.linspace(1.0, 2.0, n - 1), -0.37], format="csc")
+    P, mod = Convexifier(n)(H, None)
+    assert mod.method == "shift"
+    assert 0.37 < mod.shift <= 0.37 * 100 ** (1 / 8)
+    assert np.linalg.eigvalsh(P.toarray()).min() > 0
+
+
 def _random_qp(seed, n=40, m_eq=10, m_in=30):
     rng = np.random.default_rng(seed)
     M = rng.normal(size=(n, n))

@@ -8,8 +8,9 @@ Sec. 3.4 and 18.1; Wächter & Biegler 2006, Sec. 3.1 for the inertia-controlled 
    is constant, so the QP step is unchanged, and by Debreu's lemma it is positive definite for
    a large enough ``rho`` whenever the reduced Hessian is; the QP's multipliers are recovered
    as ``y_E + rho J_E d``.
-2. **A shift** ``+ tau I`` with ``tau`` increased by factors of 10 until positive definite,
-   started from a fraction of the last successful shift.
+2. **A shift** ``+ tau I`` on ``H + rho J_E' J_E`` (``rho`` up to :data:`SHIFT_RHO` rho0), with
+   ``tau`` increased by factors of 10 until positive definite, started from a fraction of the
+   last successful shift, then bisected (log scale) against the last refused one.
 
 A block eigenvalue flip, tried first where the Hessian was block diagonal, was removed in wave
 2: it changed the step wherever a block had negative curvature, even where the constraints
@@ -113,6 +114,13 @@ RHO_MAX = 1e10
 #: 1e4 solves 82 (those three, and orbit raising in 37-52 iterations instead of 45-129), 1e6
 #: the same cells with the brachistochrone's LGL taking 36 iterations instead of 22.
 SHIFT_RHO = 1e4
+#: the shift grows tenfold (a hundredfold the first time) until the matrix is positive definite,
+#: which overshoots the smallest shift by up to that factor; this many halvings (log scale) of
+#: the last step bring it within 10^(1/8) = 1.33 (100^(1/8) = 1.78).  Measured on 36 suite cells
+#: (robot, orbit raising, catalyst mixing, brachistochrone, rocket car, Goddard; six schemes):
+#: the free-flying robot 19-48 iterations instead of 19-78, catalyst mixing 22-101 instead of
+#: 15-104 (LGR 58 -> 26), the rest within a few iterations, the same cells solved
+SHIFT_BISECTIONS = 3
 
 
 class Convexifier:
@@ -163,12 +171,28 @@ class Convexifier:
             base = H
         tau = self.last_shift / 4 if self.last_shift else 1e-4 * scale  # Wächter & Biegler 2006, Sec. 3.1
         tau = max(tau, 1e-12 * scale)
+        refused = 0.0
         for _ in range(40):
             M = base + (tau + delta) * eye
             if self.positive_definite(M):
+                if refused:
+                    tau, M = self._bisect(base, refused, tau, M, delta * eye)
                 if self.last_method != "shift":
                     self.calls_since_shift = 0
                 self.last_shift, self.last_method = tau, "shift"
                 return M, Modification("shift", rho=rho, shift=tau)
+            refused = tau
             tau *= 10 if self.last_shift else 100
         raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
+
+    def _bisect(self, base, refused: float, tau: float, M, delta_eye):
+        """The smallest shift found by SHIFT_BISECTIONS halvings, in log scale, of
+        ``[refused, tau]`` (a refused and an accepted shift) and its matrix."""
+        for _ in range(SHIFT_BISECTIONS):
+            mid = (refused * tau) ** 0.5
+            M_mid = base + mid * sp.identity(self.n, format="csc") + delta_eye
+            if self.positive_definite(M_mid):
+                tau, M = mid, M_mid
+            else:
+                refused = mid
+        return tau, M
