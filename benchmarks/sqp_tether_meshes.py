@@ -1,0 +1,41 @@
+"""SQP against IPOPT on the tether's four cases at finer meshes, one line per solve.
+
+``python benchmarks/sqp_tether_meshes.py [NODES ...]`` (default 800 1600) solves each case with
+Hermite–Simpson by IPOPT and then by the SQP (its defaults: the tether asks for the ``bang-bang``
+preset), each cold from the default guess, and prints Δa, the objective, iterations and wall
+time; the SQP's lines add the ratio of the two times and the SQP's relative objective
+difference to IPOPT's (positive: worse, for the boost's maximisation too).  The figures of
+docs/solvers.md ("The tether at 800 and 1600 nodes") come from one run.
+"""
+import sys
+import time
+
+import octrans as oc
+
+
+def solve(problem, nodes: int, solver: str):
+    t = time.perf_counter()
+    sol = oc.solve(problem, "hermite-simpson", nodes=nodes, solver=solver)
+    return sol, time.perf_counter() - t
+
+
+def main(argv):
+    for nodes in [int(a) for a in argv] or [800, 1600]:
+        for maneuver in ("boost", "deboost"):
+            for librations in (False, True):
+                problem = oc.problem("tether", maneuver=maneuver, librations=librations)
+                sense = problem.compile().sense
+                ip, t_ip = solve(problem, nodes, "ipopt")
+                sq, t_sq = solve(problem, nodes, "sqp")
+                for label, sol, wall in (("ipopt", ip, t_ip), ("sqp", sq, t_sq)):
+                    da = (sol.states["a"][-1] - 1) * problem.tether_parameters.a0 / 1e3
+                    line = (f"{nodes:5d} {problem.name:24s} {label:5s} {sol.status.value:10s} da {da:+9.4f} km "
+                            f"objective {sol.objective:.10f} {sol.stats['iterations']:4d} it {wall:6.1f} s")
+                    if label == "sqp":
+                        worse = sense * (sol.objective - ip.objective) / abs(ip.objective)
+                        line += f"  SQP/IPOPT {t_sq / t_ip:.1f}, worse by {worse:+.1e}"
+                    print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
