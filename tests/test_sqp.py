@@ -825,8 +825,8 @@ def test_free_flying_robot_with_lgr_converges_to_ipopts_optimum():
     indefinite, no augmented-Lagrangian weight makes it positive definite, and the shift on
     ``H + rho J_E'J_E`` with ``rho`` capped at 1e2 rho0 was ~0.05: every step damped, 300
     iterations (``max_iterations``) 9.6e-4 short of IPOPT's optimum.  With the cap at 1e4 rho0
-    (``convexify.SHIFT_RHO``) it converges (78 iterations measured) to IPOPT's optimum or
-    better."""
+    (``convexify.SHIFT_RHO``) it converges to IPOPT's optimum or better (78 iterations; 48 with
+    the shift bisected)."""
     p = oc.problem("free-flying-robot")
     ip = oc.solve(p, "lgr", segments=40, degree=5)
     sq = oc.solve(p, "lgr", segments=40, degree=5, solver="sqp", solver_options={"time_limit": 60.0})
