@@ -835,6 +835,21 @@ def test_free_flying_robot_with_lgr_converges_to_ipopts_optimum():
     assert sq.stats["iterations"] < 200
 
 
+def test_restoration_accepts_full_steps_against_recent_violations():
+    """The brachistochrone with LGL, 40 x 5: its guess (``v = 0``) makes the first QP infeasible,
+    and the restoration's full steps, which the constraints' curvature makes increase the
+    violation now and then, were cut back to alpha ~ 0.1 against the current violation: 38
+    restoration steps.  Accepted against the largest of the last five violations
+    (``restoration.NONMONOTONE_MEMORY``), 19 (measured); the solve still ends at IPOPT's
+    optimum."""
+    p = oc.problem("brachistochrone")
+    ip = oc.solve(p, "lgl", segments=40, degree=5)
+    sq = oc.solve(p, "lgl", segments=40, degree=5, solver="sqp")
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-8)
+    assert 0 < sq.stats["restoration_steps"] <= 25
+
+
 def test_shuttle_with_lg_and_its_free_final_time_converges():
     """The shuttle's re-entry (Betts Sec. 6.1) with LG, 40 x 5: the final time's column is dense,
     and before the bordered LU the face steps' SuperLU fallbacks filled in (the solve ran out

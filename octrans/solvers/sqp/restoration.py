@@ -27,6 +27,14 @@ ZETA_START, ZETA_MIN, ZETA_MAX = 0.1, 1e-8, 1e12
 #: the first restoration step there is full and well predicted, the next ones are cut to
 #: alpha = 0.03 for 40 steps
 RATIO_GOOD, ZETA_FAST, SHORT_STEP = 0.9, 0.1, 0.5
+#: a full step is accepted against the largest violation of the last NONMONOTONE_MEMORY iterates
+#: (a non-monotone line search, Grippo, Lampariello & Lucidi, SIAM J. Numer. Anal. 23, 1986; the
+#: ratio of actual to predicted decrease still sets zeta), a shorter one against the current
+#: violation.  Measured on 24 cells with restorations (brachistochrone, rocket car, orbit raising,
+#: shuttle; six schemes; two paired runs): restoration steps 250 -> 168 (brachistochrone LGL
+#: 38 -> 19, orbit raising LGL 35 -> 11, LG 37 -> 11), SQP time 42.0 / 42.6 -> 32.8 / 31.5 s;
+#: the whole suite solves the same 82 cells
+NONMONOTONE_MEMORY = 5
 #: the share of the violation the linearisation must be able to remove for a point not to count as
 #: a stationary point of the violation
 IRREDUCIBLE = 1e-6
@@ -48,8 +56,10 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
     then converges (HS 200 nodes: 12 iterations)."""
     eye = sp.identity(ev.n, format="csc")
     zeta, last = ZETA_START, None
+    recent: list[float] = []
     for it in range(MAX_STEPS):
         viol = ev.violation(g)
+        recent = [*recent, viol][-NONMONOTONE_MEMORY:]
         r = g - np.clip(g, ev.lbg, ev.ubg)
         if float(np.max(np.abs(r), initial=0.0)) <= 0.1 * s.tol:
             return z, g, "feasible"
@@ -75,7 +85,7 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
             if d is None or irreducible(lin_inf, viol):
                 return z, g, "infeasible"
             pred = viol - ev.violation(g + J @ d)
-        step = _search(ev, qp, z, g, d, J, zeta * eye, viol, pred, res)
+        step = _search(ev, qp, z, g, d, J, zeta * eye, viol, max(recent), pred, res)
         alpha, ratio = 0.0, 0.0
         if step is not None:
             z, g, alpha, ratio = step
@@ -103,18 +113,20 @@ def irreducible(lin_inf: float, viol: float) -> bool:
     return lin_inf >= (1 - IRREDUCIBLE) * viol - 1e-12
 
 
-def _search(ev: Evaluator, qp, z, g, d, J, P, viol: float, pred: float, res):
-    """The restoration's line search on the l1 violation: the full step, else its second-order
-    correction (the elastic QP with the constraints shifted by their curvature along ``d``,
+def _search(ev: Evaluator, qp, z, g, d, J, P, viol: float, reference: float, pred: float, res):
+    """The restoration's line search on the l1 violation: the full step (against ``reference``,
+    the largest recent violation: :data:`NONMONOTONE_MEMORY`), else its second-order correction
+    (the elastic QP with the constraints shifted by their curvature along ``d``,
     ``c(z + d) - c(z) - J d``: N&W Eq. 18.51 and Sec. 15.5, the Maratos effect of an l1 merit),
-    else backtracking.  ``(z, g, alpha, ratio)`` of the accepted point (``ratio``: actual over
-    predicted decrease; a corrected step counts as full), or None."""
+    else backtracking (against the current violation ``viol``).  ``(z, g, alpha, ratio)`` of the
+    accepted point (``ratio``: actual over predicted decrease; a corrected step counts as full),
+    or None."""
     alpha = 1.0
     while alpha >= ALPHA_MIN:
         zt = np.clip(z + alpha * d, ev.lbz, ev.ubz)
         ft, gt = ev.values(zt)
         finite = np.isfinite(ft) and np.all(np.isfinite(gt))
-        if finite and ev.violation(gt) <= viol - GAIN_MIN * alpha * pred:
+        if finite and ev.violation(gt) <= (reference if alpha == 1.0 else viol) - GAIN_MIN * alpha * pred:
             return zt, gt, alpha, (viol - ev.violation(gt)) / pred
         if alpha == 1.0 and finite:
             qp.stats["restoration_corrections"] += 1
