@@ -116,10 +116,9 @@ RHO_MAX = 1e10
 SHIFT_RHO = 1e4
 #: the shift grows tenfold (a hundredfold the first time) until the matrix is positive definite,
 #: which overshoots the smallest shift by up to that factor; this many halvings (log scale) of
-#: the last step bring it within 10^(1/8) = 1.33 (100^(1/8) = 1.78).  Measured on 36 suite cells
-#: (robot, orbit raising, catalyst mixing, brachistochrone, rocket car, Goddard; six schemes):
-#: the free-flying robot 19-48 iterations instead of 19-78, catalyst mixing 22-101 instead of
-#: 15-104 (LGR 58 -> 26), the rest within a few iterations, the same cells solved
+#: the last step bring it within 10^(1/8) = 1.33 (100^(1/8) = 1.78).  Measured on the whole
+#: suite: the same 82 cells, 1949 iterations in all instead of 2063 (the free-flying robot 19-48
+#: instead of 19-78, catalyst mixing with LGR 58 -> 26)
 SHIFT_BISECTIONS = 3
 
 
@@ -176,7 +175,7 @@ class Convexifier:
             M = base + (tau + delta) * eye
             if self.positive_definite(M):
                 if refused:
-                    tau, M = self._bisect(base, refused, tau, M, delta * eye)
+                    tau, M = self._bisect(base, refused, tau, M, eye, delta * eye)
                 if self.last_method != "shift":
                     self.calls_since_shift = 0
                 self.last_shift, self.last_method = tau, "shift"
@@ -185,12 +184,12 @@ class Convexifier:
             tau *= 10 if self.last_shift else 100
         raise FloatingPointError("could not make the Hessian positive definite (non-finite entries?)")
 
-    def _bisect(self, base, refused: float, tau: float, M, delta_eye):
+    def _bisect(self, base, refused: float, tau: float, M, eye, delta_eye):
         """The smallest shift found by SHIFT_BISECTIONS halvings, in log scale, of
         ``[refused, tau]`` (a refused and an accepted shift) and its matrix."""
         for _ in range(SHIFT_BISECTIONS):
             mid = (refused * tau) ** 0.5
-            M_mid = base + mid * sp.identity(self.n, format="csc") + delta_eye
+            M_mid = base + mid * eye + delta_eye
             if self.positive_definite(M_mid):
                 tau, M = mid, M_mid
             else:
