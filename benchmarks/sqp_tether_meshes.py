@@ -10,6 +10,8 @@ docs/solvers.md ("The tether at 800 and 1600 nodes") come from one run.
 import sys
 import time
 
+from octrans_tether import tether_report
+
 import octrans as oc
 
 
@@ -28,7 +30,7 @@ def main(argv):
                 ip, t_ip = solve(problem, nodes, "ipopt")
                 sq, t_sq = solve(problem, nodes, "sqp")
                 for label, sol, wall in (("ipopt", ip, t_ip), ("sqp", sq, t_sq)):
-                    da = (sol.states["a"][-1] - 1) * problem.tether_parameters.a0 / 1e3
+                    da = tether_report(sol, problem.tether_parameters)["delta_a_km"]
                     line = (f"{nodes:5d} {problem.name:24s} {label:5s} {sol.status.value:10s} da {da:+9.4f} km "
                             f"objective {sol.objective:.10f} {sol.stats['iterations']:4d} it {wall:6.1f} s")
                     if label == "sqp":

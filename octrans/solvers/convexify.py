@@ -111,7 +111,7 @@ RHO_MAX = 1e10
 #: shift that damps the step in the free directions the constraints do not hold.  Measured on the
 #: published-problem suite (``benchmarks/sqp_suite.py``, 89 cells): 1e2 solved 79 (the
 #: free-flying robot's shifts tau ~ 0.05 crept to 300 iterations with separated HS, LGR and LG),
-#: 1e4 solves 82 (those three, and orbit raising in 37-52 iterations instead of 45-129), 1e6
+#: 1e4 solves 82 (those three, and orbit raising in 37-52 iterations instead of 37-129), 1e6
 #: the same cells with the brachistochrone's LGL taking 36 iterations instead of 22.
 SHIFT_RHO = 1e4
 #: the shift grows tenfold (a hundredfold the first time) until the matrix is positive definite,

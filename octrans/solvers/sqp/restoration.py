@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections import deque
 
 import numpy as np
 import scipy.sparse as sp
@@ -56,10 +57,10 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
     then converges (HS 200 nodes: 12 iterations)."""
     eye = sp.identity(ev.n, format="csc")
     zeta, last = ZETA_START, None
-    recent: list[float] = []
+    recent = deque(maxlen=NONMONOTONE_MEMORY)
     for it in range(MAX_STEPS):
         viol = ev.violation(g)
-        recent = [*recent, viol][-NONMONOTONE_MEMORY:]
+        recent.append(viol)
         r = g - np.clip(g, ev.lbg, ev.ubg)
         if float(np.max(np.abs(r), initial=0.0)) <= 0.1 * s.tol:
             return z, g, "feasible"
