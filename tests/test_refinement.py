@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 import octrans as oc
 from octrans.refinement.local import HMesh, graded, place_jumps, refine_everywhere, refine_h
 from octrans.refinement.loop import STALL_RATIO
-from octrans.refinement.switches import find_switches
+from octrans.refinement.switches import find_switches, has_singular_arc
 
 G = 9.80665
 LOCAL = {"trapezoidal": (10, 20, 40), "hermite-simpson": (5, 10, 20), "hermite-simpson-separated": (5, 10, 20)}
@@ -492,3 +492,57 @@ def test_a_constrained_arc_counts_the_interpolated_controls_departure():
     refined = oc.solve(p, "hermite-simpson", tolerance=1e-6)
     assert refined.status != oc.Status.OPTIMAL or abs(refined.objective - ref.objective) < 1e-6 * ref.objective
     assert abs(refined.objective - ref.objective) < 1e-5 * ref.objective
+
+
+def _power_limited() -> oc.Problem:
+    """Reach ``x = 1`` at rest in least ``t_f + 0.1 (k - 1)^2``: ``x'' = k u``, ``|u| <= 1``,
+    the power limit ``v u <= 0.3``, the gain ``k`` a parameter in [0.5, 2]."""
+    p = oc.Problem("power-limited")
+    x, v = p.state("x", initial=0.0, final=1.0), p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-1.0, 1.0))
+    k = p.parameter("k", bounds=(0.5, 2.0), guess=1.0)
+    p.final_time(guess=3.0, bounds=(0.1, 10.0))
+    p.dynamics({x: v, v: k * u})
+    p.path(v * u, upper=0.3)
+    p.minimize(p.tf + 0.1 * (k - 1.0) ** 2)
+    return p
+
+
+def _power_limited_optimum() -> tuple[float, float]:
+    """The optimum and the switch time of :func:`_power_limited`, from its three arcs: full
+    thrust to ``v = 0.3`` (time ``0.3/k``, distance ``0.045/k``); the power limit, where
+    ``v v' = 0.3 k`` (to the top speed ``w``: time ``(w^2 - 0.09)/(0.6 k)``, distance
+    ``(w^3 - 0.027)/(0.9 k)``); full braking (time ``w/k``, distance ``w^2/(2k)``).  The distances
+    sum to 1, which fixes ``w``; ``dJ/dk = -0.13`` at ``k = 2``, so the gain sits at its bound."""
+    k = 2.0
+
+    def distance(w):
+        return 0.045 / k + (w**3 - 0.027) / (0.9 * k) + w**2 / (2 * k) - 1.0
+
+    w = brentq(distance, 0.3, 10.0, xtol=1e-15)
+    tf = 0.3 / k + (w**2 - 0.09) / (0.6 * k) + w / k
+    return tf + 0.1 * (k - 1.0) ** 2, tf - w / k
+
+
+def test_a_jump_off_a_constrained_arc_is_a_switch():
+    """The control jumps from the power-limited arc (``u = 0.3/v``, inside its bounds) to full
+    braking.  Not between two bounds, it was no switch: no jump was placed, the linear control of
+    the interval holding it stayed feasible (no residual), and the Hermite-Simpson refinement to
+    1e-6 ended `optimal` 1.7e-5 above the optimum (separated HS 3.2e-6); and its arc counted as
+    singular, so a tighter solve that resolved the switch was discarded."""
+    p = _power_limited()
+    best, t_switch = _power_limited_optimum()
+    sol = oc.solve(p, "hermite-simpson", nodes=100)
+    (s,) = find_switches(sol, sol._ocp)
+    assert s.held == (False, True) and s.after == -1.0 and s.t == pytest.approx(t_switch, abs=2e-2)
+    assert not has_singular_arc(sol, sol._ocp)         # the power limit holds the control, not H_u = 0
+    for scheme in ("hermite-simpson", "hermite-simpson-separated"):
+        refined = oc.solve(p, scheme, tolerance=1e-6)
+        assert abs(refined.objective - best) < 1e-6 * best, scheme
+
+
+def test_a_unit_vector_turning_through_the_interior_is_no_switch():
+    """Orbit raising's thrust direction turns fast (``u1`` from 0.7 to -0.7 within four
+    intervals at 100 nodes) but its circle constraint holds it on both sides: no switch."""
+    sol = oc.solve(oc.problem("orbit-raising"), "hermite-simpson", nodes=100)
+    assert find_switches(sol, sol._ocp) == []

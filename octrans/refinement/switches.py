@@ -8,6 +8,10 @@ the switch: the switch time is the zero of ``sigma`` interpolated linearly betwe
 where it changes sign (Agamawi, Hager & Rao, arXiv:1905.11895, Sec. 3); elsewhere, or when
 ``sigma`` does not change sign there, the time where the interpolated control crosses the
 middle of its bounds.
+
+A control may also jump between a constrained arc (inside its bounds, held there by an active
+path inequality, such as a power limit ``v u <= P``) and a bang arc: where the Hamiltonian is
+linear in the control such a jump is a switch too (:func:`_arc_switches_of`).
 """
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..transcriptions.timegrid import TimeGrid
-from .error import hamiltonian_derivatives
+from .error import hamiltonian_derivatives, path_values
 
 #: a control within this fraction of its range from a bound is at the bound: loose, because an
 #: interior-point solution stays off its bounds where the switching function is small (measured
@@ -50,6 +54,18 @@ UNUSED_JUMP = 0.5
 #: meshes and not on fine ones, 62, 3, 30, 21, 10 on successive meshes, and their estimated
 #: misplacement held the estimate near 1e-4)
 SAME_TRANSITION = 1e-3
+#: the sign of the switching function on an arc inside the bounds says which bound it wants
+#: only where ``|sigma|`` reaches this fraction of its largest magnitude there (else ``sigma``
+#: vanishes: a singular arc).  Only a guard against a sign of rounding: measured at 100 HS nodes,
+#: the largest ``|sigma|`` on the mixed arc of ``x'' = k u, v u <= 0.3`` is 0.89 of the largest,
+#: and on singular arcs 1e-7 (singular-arc problem, trapezoidal) to 0.18 (catalyst mixing, LGR),
+#: so the active path inequality is what tells a constrained arc (:func:`_arc_switches_of`)
+NON_SINGULAR = 1e-2
+#: a path inequality within this fraction of ``1 + |bound|`` of its bound at a node is active
+#: there: loose, because an interior-point solution leaves a constraint whose multiplier falls
+#: to zero at a switch by more than the solver's tolerance (measured on ``x'' = k u``,
+#: ``v u <= 0.3``, HS 100 nodes: 5.6e-6 at the node before the switch)
+ACTIVE = 1e-4
 #: a node whose control differs from a neighbour's by more than this fraction of its range is
 #: in a transition (measured on the rigid tether boost: removing the nodes of resolved
 #: transitions, whose error is far below the tolerance, unresolved them on the next mesh, and
@@ -60,7 +76,8 @@ STEEP = 0.1
 @dataclass(frozen=True)
 class Switch:
     """A switch of ``control`` at time ``t`` (user time), found by ``source`` ("switching
-    function" or "control"), from ``before`` to ``after`` (the bounds' values)."""
+    function" or "control"), from ``before`` to ``after`` (a bound's value, or on a constrained
+    arc the control's value beside the switch)."""
 
     control: str
     t: float
@@ -74,6 +91,9 @@ class Switch:
     #: runs of nodes at ``before`` and at ``after`` (NaN: not known)
     since: float = float("nan")
     until: float = float("nan")
+    #: whether the arc before and the arc after are bang arcs (the control at ``before`` /
+    #: ``after``, a bound); a constrained arc's side is False and its value the control there
+    held: tuple[bool, bool] = (True, True)
 
 
 def _switching_function(solution, ocp) -> tuple[np.ndarray, np.ndarray] | None:
@@ -107,7 +127,28 @@ def _labels(u: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 def find_switches(solution, ocp) -> list[Switch]:
     """The switches of every control bounded on both sides (see the module docstring)."""
-    return [s for control in _bang_bang_candidates(solution, ocp) for s in _switches_of(solution.t, *control)]
+    controls = list(_bang_bang_candidates(solution, ocp))
+    linear = any(sigma is not None for *_, sigma in controls)
+    active = _active_inequalities(solution, ocp) if linear else None
+    return [s for control in controls
+            for s in _switches_of(solution.t, *control) + _arc_switches_of(solution.t, *control, active)]
+
+
+def _active_inequalities(solution, ocp) -> np.ndarray:
+    """``(2 nc, N)``: whether each path constraint's lower, then upper bound is active at each
+    node (within :data:`ACTIVE` of ``1 + |bound|``); an equality's never is."""
+    nc = ocp.c.size1_out(0)
+    if not nc:
+        return np.zeros((0, solution.t.size), dtype=bool)
+    X = np.vstack([solution.states[k] for k in ocp.state_names])
+    U = np.vstack([solution.controls[k] for k in ocp.control_names])
+    P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
+    C = path_values(ocp, X, U, P, solution.t)
+    lo, hi = (np.asarray(b, dtype=float)[:, None] for b in ocp.c_bounds)
+    inequality = lo != hi
+    with np.errstate(invalid="ignore"):
+        at = [inequality & np.isfinite(b) & (np.abs(C - b) <= ACTIVE * (1.0 + np.abs(b))) for b in (lo, hi)]
+    return np.vstack(at)
 
 
 def has_singular_arc(solution, ocp) -> bool:
@@ -117,9 +158,14 @@ def has_singular_arc(solution, ocp) -> bool:
     The discrete singular control may sit inside the bounds, alternate between a bound and the
     inside (Goddard's rocket) or between the bounds (catalyst mixing with separated HS: single
     nodes at one bound between runs of three or four at the other); a bang-bang control's
-    transitions are short (the tether's take 0.005-0.01 of its 100 time units)."""
+    transitions are short (the tether's take 0.005-0.01 of its 100 time units).  Nodes where a
+    path inequality is active are on a constrained arc, not outside: there the constraint holds
+    the control (``x'' = k u, v u <= 0.3``: its power-limited arc, 0.55 of the horizon, counted as
+    singular, and the refinement discarded a tighter solve that had resolved its switch).
+    Equalities do not count (orbit raising's unit thrust vector stays as it was measured)."""
     T = solution.t
     span = float(T[-1] - T[0])
+    constrained = None
     for control in _bang_bang_candidates(solution, ocp):
         _, u, lo, hi, sigma = control
         if sigma is None:
@@ -127,7 +173,10 @@ def has_singular_arc(solution, ocp) -> bool:
         if any(s.chatter for s in _switches_of(T, *control)):
             return True
         lab = _labels(u, lo, hi)
-        other = np.concatenate([[False], (lab == 0) | (_run_lengths(lab) < BANG_ARC_NODES), [False]])
+        if constrained is None:
+            constrained = np.any(_active_inequalities(solution, ocp), axis=0)
+        outside = ((lab == 0) | (_run_lengths(lab) < BANG_ARC_NODES)) & ~constrained
+        other = np.concatenate([[False], outside, [False]])
         edges = np.flatnonzero(np.diff(other.astype(int)))
         for a, b in zip(edges[::2], edges[1::2]):          # stretches [a, b) outside the bang arcs
             if T[b - 1] - T[a] > SINGULAR_SPAN * span:
@@ -168,6 +217,80 @@ def _switches_of(T, name, u, lo, hi, sigma) -> list[Switch]:
                           chatter=min(run[j0], run[j1]) < MIN_BANG_RUN,
                           since=float(T[max(first[j0] - 1, 0)]), until=float(T[min(last[j1] + 1, T.size - 1)])))
     return out
+
+
+def _arc_switches_of(T, name, u, lo, hi, sigma, active) -> list[Switch]:
+    """The jumps of control ``name`` between a constrained arc and a bang arc or another
+    constrained arc (a switch with a side inside the bounds; :func:`_switches_of` finds those
+    between bounds), where the Hamiltonian is linear in the control.
+
+    A jump is a steep run (:func:`_steep_runs`) with at most :data:`MAX_TRANSITION` nodes inside,
+    between arcs of at least :data:`BANG_ARC_NODES` nodes, not both bang arcs
+    (:func:`_bang_label`).  It is a switch when the arcs want opposite bounds (a bang arc its
+    own; a constrained arc the one ``-sign(sigma)`` points to, :func:`_wanted_bound`) and a path
+    inequality active on a constrained arc is not at the other arc's end (``active``,
+    :func:`_active_inequalities`): a constraint active on both sides holds the control on both
+    (orbit raising's unit thrust vector turns through the interior, steep on coarse meshes).
+    Its time is the zero of ``sigma`` fitted across the jump (:func:`_sigma_zero`), else the
+    control's crossing of the middle of its two sides."""
+    if sigma is None:
+        return []
+    lab = _labels(u, lo, hi)
+    starts, stops = _steep_runs(u, hi - lo)
+    bounds = np.concatenate([[0], np.ravel(np.column_stack([starts, stops])), [T.size - 1]])
+    floor = NON_SINGULAR * float(np.max(np.abs(sigma)))
+    out = []
+    for r, (j0, j1) in enumerate(zip(starts, stops)):
+        a0, b1 = bounds[2 * r], bounds[2 * r + 3]
+        arcs = (slice(a0, j0 + 1), slice(j1, b1 + 1))                # the arcs before and after
+        if j1 - j0 - 1 > MAX_TRANSITION or min(j0 - a0, b1 - j1) + 1 < BANG_ARC_NODES:
+            continue
+        bang = [_bang_label(lab[a]) for a in arcs]
+        if all(bang):
+            continue                                                 # between bounds: _switches_of's
+        want = [b or _wanted_bound(sigma[a], floor) for b, a in zip(bang, arcs)]
+        released = any(np.any(np.any(active[:, arc], axis=1) & ~active[:, other_end])
+                       for arc, b, other_end in zip(arcs, bang, (j1, j0)) if not b)
+        if 0 in want or want[0] == want[1] or not released:
+            continue
+        sides = [hi if b > 0 else lo if b < 0 else float(u[j]) for b, j in zip(bang, (j0, j1))]
+        t, source = _sigma_zero(T, sigma, j0, j1), "switching function"
+        if t is None:
+            t, source = _control_crossing(T, u, j0, j1, 0.5 * sum(sides)), "control"
+        out.append(Switch(name, t, source, *sides, since=float(T[max(a0 - 1, 0)]), until=float(T[min(b1 + 1, T.size - 1)]),
+                          held=(bool(bang[0]), bool(bang[1]))))
+    return out
+
+
+def _steep_runs(u: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """The first and last nodes of each run of intervals on which ``u`` changes by more than
+    :data:`STEEP` of ``width``, runs apart by fewer than :data:`BANG_ARC_NODES` nodes joined (an
+    interior-point solution smears a jump where the switching function is small: HS on
+    ``x'' = k u, v u <= 0.3``, 0.199, -0.369, -0.523, -0.870 on intervals of 3e-5 to 6e-5)."""
+    steep = np.concatenate([[0], (np.abs(np.diff(u)) > STEEP * width).astype(int), [0]])
+    starts, stops = np.flatnonzero(np.diff(steep) == 1), np.flatnonzero(np.diff(steep) == -1)
+    if not starts.size:
+        return starts, stops
+    first = np.flatnonzero(np.concatenate([[True], starts[1:] - stops[:-1] + 1 >= BANG_ARC_NODES]))
+    last = np.append(first[1:] - 1, stops.size - 1)           # the last run joined to each first
+    return starts[first], stops[last]
+
+
+def _bang_label(lab: np.ndarray) -> int:
+    """The bound (+1, -1) that more than half of an arc's node labels hold, else 0: a placed
+    jump's node may sit inside the bounds beside a bang arc (the free-flying robot, HS: 0.05 and
+    0.93 at the two nodes of a jump between 0 and 1)."""
+    for b in (1, -1):
+        if 2 * np.count_nonzero(lab == b) > lab.size:
+            return b
+    return 0
+
+
+def _wanted_bound(sigma: np.ndarray, floor: float) -> int:
+    """The bound (+1 upper, -1 lower) a constrained arc's switching function ``sigma`` points to,
+    0 where it stays within ``floor`` of zero (singular)."""
+    k = int(np.argmax(np.abs(sigma)))
+    return 0 if abs(sigma[k]) < floor else (-1 if sigma[k] > 0 else 1)
 
 
 def _run_ends(lab: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -291,9 +414,9 @@ def bang_arcs(tau: np.ndarray, switches: list[Switch], t0: float, tf: float) -> 
         if abs(jumps[j] - s.t) > slack:
             continue
         values = held.setdefault(s.control, np.full(B.size - 1, np.nan))
-        sides = ((j, s.before, B[j] >= s.since - slack), (j + 1, s.after, B[j + 2] <= s.until + slack))
-        for arc, value, inside in sides:
-            if inside:
+        sides = ((j, s.before, B[j] >= s.since - slack, s.held[0]), (j + 1, s.after, B[j + 2] <= s.until + slack, s.held[1]))
+        for arc, value, inside, bang in sides:
+            if inside and bang:
                 values[arc] = value if np.isnan(values[arc]) or values[arc] == value else np.inf
     return {name: np.where(np.isinf(v), np.nan, v) for name, v in held.items()}
 
