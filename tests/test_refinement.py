@@ -546,3 +546,22 @@ def test_a_unit_vector_turning_through_the_interior_is_no_switch():
     intervals at 100 nodes) but its circle constraint holds it on both sides: no switch."""
     sol = oc.solve(oc.problem("orbit-raising"), "hermite-simpson", nodes=100)
     assert find_switches(sol, sol._ocp) == []
+
+
+def test_the_estimate_sees_states_leaving_their_bounds_between_the_nodes():
+    """Minimum time to ``x = 1`` at rest for ``x'' = u``, ``|u| <= 1``, with the state bound
+    ``v <= 0.5``: ``t_f = 1/0.5 + 0.5 = 2.5`` (accelerate, coast, brake).  Compressed HS's control
+    alternates on the boundary arc and its cubic ``v`` leaves the bound between the nodes, so
+    its objective is below the least possible time; the estimate was 2.5e-12 (the dynamics are
+    linear, the interpolants exact) and the refinement ended `optimal` on its first mesh, 1.4e-5
+    below 2.5."""
+    p = oc.Problem("velocity-limited")
+    x, v = p.state("x", initial=0.0, final=1.0), p.state("v", initial=0.0, final=0.0, bounds=(None, 0.5))
+    u = p.control("u", bounds=(-1.0, 1.0))
+    p.final_time(guess=3.0, bounds=(0.1, 10.0))
+    p.dynamics({x: v, v: u})
+    p.minimize(p.tf)
+    sol = oc.solve(p, "hermite-simpson", nodes=50)
+    assert sol.objective < 2.5 - 1e-5                  # infeasible between the nodes
+    excursion = sol.verify().violations["bounds of state v"].value
+    assert excursion > 1e-3 and sol.error_estimate.max > 0.2 * excursion

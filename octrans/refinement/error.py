@@ -21,7 +21,8 @@ measured to matter: the controls are those that make ``H_u = 0`` along the inter
 costates where ``H`` is convex in ``u`` (:func:`stationary_controls`); the estimate is at
 least the path constraints' violation by the interpolants (:func:`path_violation`), and on an
 interval whose ends hold a constraint at its bound, their departure from it between the ends
-(:func:`arc_residual`); and each
+(:func:`arc_residual`), and at least the interpolated states' excursion beyond their bounds
+(:func:`state_bound_violation`); and each
 integral ``q = int L dt`` of the objective counts as a state ``q' = L`` (Betts Sec. 4.7 treats
 the Lagrange term so), its error on an interval being the difference between the scheme's own
 quadrature there and ``L`` integrated along the interpolants (:func:`quadrature_error`).
@@ -114,6 +115,7 @@ def estimate_error(solution, ocp=None) -> ErrorEstimate:
     per_state = np.max(np.abs(x_hat - x_int), axis=2) / scale[:, None]
     values = np.max(per_state, axis=0) if nx else np.zeros(K)
     values = np.maximum(values, path_violation(ocp, X.reshape(nx, -1), U, P, t_in).reshape(K, n).max(axis=1))
+    values = np.maximum(values, state_bound_violation(ocp, X.reshape(nx, -1), scale).reshape(K, n).max(axis=1))
     values = np.maximum(values, arc_residual(ocp, X, U_interp.reshape(-1, K, n), Xb, Ub, P, t_in.reshape(K, n), b))
     names = tuple(ocp.state_names)
     if ocp.nq and "q_intervals" in solution.dense:
@@ -195,6 +197,19 @@ def path_violation(ocp, X, U, P, t) -> np.ndarray:
                           np.where(np.isfinite(hi), (C - hi) / (1 + np.abs(hi)), 0.0))
     return np.max(np.maximum(over, 0.0), axis=0)
 
+
+
+def state_bound_violation(ocp, X, scale) -> np.ndarray:
+    """The interpolated states' worst excursion beyond their bounds at each time, relative to
+    ``scale`` (``1 + max |x_i|``, the states' error scale): the bounds hold at the nodes only.
+    Measured on the minimum-time double integrator with ``v <= 0.5`` as a state bound: compressed
+    HS's control alternates on the boundary arc, its cubic ``v`` leaves the bound between the
+    nodes, and the refinement ended `optimal` on its first mesh, 1.4e-5 below the optimum with an
+    estimate of 2.5e-12 (``verify()`` failed it)."""
+    lo, hi = (np.asarray(b, dtype=float)[:, None] for b in ocp.x_bounds)
+    with np.errstate(invalid="ignore"):
+        over = np.maximum(np.where(np.isfinite(lo), lo - X, 0.0), np.where(np.isfinite(hi), X - hi, 0.0))
+    return np.max(np.maximum(over, 0.0) / scale[:, None], axis=0, initial=0.0)
 
 
 def path_values(ocp, X, U, P, t) -> np.ndarray:
