@@ -1,4 +1,5 @@
 """Our SQP and its parts, against independently known answers."""
+import math
 import time
 
 import casadi as ca
@@ -909,3 +910,25 @@ def test_qp_pattern_holds_the_active_path_rows_of_the_convexification():
     assert sol.status == oc.Status.OPTIMAL, sol.message
     assert sol.kkt_residuals().max < 1e-8
     assert sol.objective > 2030.0
+
+
+def test_a_guess_where_a_constraint_is_flat_is_left_along_negative_curvature():
+    """Dido's problem: the most area ``int y dt`` under a curve ``y' = u`` from (0, 0) to (1, 0)
+    of length ``int sqrt(1 + u^2) dt = 1.2``.  The optimum is a circular arc: half-angle ``a``
+    with ``a / sin a = 1.2``, radius ``R = 1/(2 sin a)``, area ``R^2 (a - sin a cos a)``.  From the
+    default guess ``u = 0`` the length's gradient vanishes: no linearisation reaches 1.2, the
+    restoration stopped at that stationary point of the violation (a maximum of it) and the SQP
+    ended 'infeasible' at iteration 0 on every scheme."""
+    from scipy.optimize import brentq
+
+    a = brentq(lambda t: t / math.sin(t) - 1.2, 1e-6, math.pi / 2 - 1e-9)
+    area = (a - math.sin(a) * math.cos(a)) / (4 * math.sin(a) ** 2)
+    p = oc.Problem("dido")
+    y, u = p.state("y", initial=0.0, final=0.0), p.control("u")
+    p.final_time(1.0)
+    p.dynamics({y: u})
+    p.boundary(p.integral(ca.sqrt(1 + u**2)), equals=1.2)
+    p.maximize(p.integral(y))
+    sol = oc.solve(p, "lgr", segments=10, degree=5, solver="sqp")
+    assert sol.status == oc.Status.OPTIMAL and sol.stats["restoration_curvature_steps"] >= 1
+    assert sol.objective == pytest.approx(area, rel=1e-7)

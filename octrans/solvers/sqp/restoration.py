@@ -8,9 +8,10 @@ from collections import deque
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg  # noqa: F401  (sp.linalg)
 
 from ..qp import primal_dual_active_set
-from .iterate import Evaluator
+from .iterate import LEAST_SQUARES_DELTA, Evaluator
 from .settings import SQPSettings
 
 #: restoration iterations per phase
@@ -43,6 +44,11 @@ GN_SHARE, GN_BUDGET = 0.1, 20
 #: the share of the violation the linearisation must be able to remove for a point not to count as
 #: a stationary point of the violation
 IRREDUCIBLE = 1e-6
+#: at such a point, the violation's curvature counts as negative below this fraction of its
+#: largest entry, and the step along it is halved at most CURVATURE_HALVINGS times
+CURVATURE_FLOOR, CURVATURE_HALVINGS = 1e-8, 30
+#: variables up to which the lowest eigenpair is found by a dense eigendecomposition
+DENSE_EIGEN = 2000
 
 
 def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
@@ -88,7 +94,14 @@ def restore(ev: Evaluator, qp, z, g, s: SQPSettings, t_start: float):
             # tenfold per step, and the solve ended 'infeasible'; IPOPT solves it)
             d, lin_inf = least_violation(ev, qp, z, g, J)
             if d is None or irreducible(lin_inf, viol):
-                return z, g, "infeasible"
+                escaped = negative_curvature_step(ev, z, g, viol)
+                if escaped is None:
+                    return z, g, "infeasible"
+                qp.stats["restoration_curvature_steps"] += 1
+                z, g = escaped
+                zeta, last = ZETA_START, None
+                recent.clear()
+                continue
             pred = viol - ev.violation(g + J @ d)
         step = _search(ev, qp, z, g, d, J, correct, viol, max(recent), pred)
         alpha, ratio = 0.0, 0.0
@@ -179,6 +192,56 @@ def least_violation(ev: Evaluator, qp, z, g, J, P=None):
     res, d, _, lin_inf = qp.elastic(P, np.zeros(ev.n), J, ev.lbg - g, ev.ubg - g, ev.lbz - z, ev.ubz - z, 1.0,
                                     feasibility_only=True)
     return (d, lin_inf) if res.ok and np.all(np.isfinite(d)) else (None, math.inf)
+
+
+def negative_curvature_step(ev: Evaluator, z, g, viol: float):
+    """From a first-order stationary point of the l1 violation that is not feasible, a step
+    along the violation's most negative curvature, ``sum_i s_i Hess c_i`` (``s_i`` the sign of row
+    ``i``'s violation): ``(z, g)`` where it reduces the violation, None where the curvature is not
+    negative (a local minimiser of the violation: the problem looks infeasible there).
+
+    The step is ``alpha v`` (``v`` the unit eigenvector, either sign) from the quadratic model's
+    zero ``alpha = sqrt(2 viol / |kappa|)``, halved up to :data:`CURVATURE_HALVINGS` times until
+    the violation falls by :data:`GAIN_MIN` of the model's decrease.  Measured on Dido's problem
+    (``y' = u``, length ``int sqrt(1 + u^2) dt = 1.2``, trapezoidal 100 nodes): from the guess
+    ``u = 0`` the length's gradient vanishes, no linearisation reaches 1.2, and the SQP ended
+    ``infeasible`` at iteration 0 (IPOPT: optimal in 11 iterations)."""
+    sign = np.where(g > ev.ubg, 1.0, np.where(g < ev.lbg, -1.0, 0.0))
+    H = ev.symmetric(ev.hessian(z, sign)) - ev.symmetric(ev.hessian(z, np.zeros(ev.m)))
+    _, J = ev.derivatives(z)
+    kappa, v = _lowest_eigenpair(H, sp.csr_matrix(J)[sign == 0])
+    if not kappa < -CURVATURE_FLOOR * max(float(np.max(np.abs(H.data), initial=0.0)), 1e-300):
+        return None
+    alpha = math.sqrt(2.0 * viol / -kappa)
+    for _ in range(CURVATURE_HALVINGS):
+        model = 0.5 * alpha**2 * -kappa
+        for direction in (v, -v):
+            zt = np.clip(z + alpha * direction, ev.lbz, ev.ubz)
+            _, gt = ev.values(zt)
+            if np.all(np.isfinite(gt)) and ev.violation(gt) <= viol - GAIN_MIN * min(model, viol):
+                return zt, gt
+        alpha *= 0.5
+    return None
+
+
+def _lowest_eigenpair(H: sp.csc_matrix, A: sp.csr_matrix) -> tuple[float, np.ndarray]:
+    """The most negative curvature of the symmetric ``H`` on the null space of ``A`` (the rows
+    that hold: a step along it leaves them unchanged to first order), and a unit direction: the
+    lowest eigenpair of ``P H P``, ``P = I - A' (A A' + delta I)^-1 A`` (dense below
+    :data:`DENSE_EIGEN` variables, else Lanczos)."""
+    n = H.shape[0]
+    solve = sp.linalg.factorized(sp.csc_matrix(A @ A.T + LEAST_SQUARES_DELTA * sp.identity(A.shape[0])))
+
+    def project(v):
+        return v - A.T @ solve(A @ v)
+
+    if n <= DENSE_EIGEN:
+        P = np.column_stack([project(e) for e in np.eye(n)])
+        w, V = np.linalg.eigh(P @ (H @ P))
+        return float(w[0]), V[:, 0]
+    op = sp.linalg.LinearOperator((n, n), matvec=lambda v: project(H @ project(v)), dtype=float)
+    w, V = sp.linalg.eigsh(op, k=1, which="SA", tol=1e-6, maxiter=50 * n)
+    return float(w[0]), V[:, 0]
 
 
 def irreducible(lin_inf: float, viol: float) -> bool:
