@@ -223,8 +223,8 @@ def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[E
     constrained arc stays: the active path inequality it releases says it jumps, and a jump
     placed at a coarse mesh's estimate of it is unused because it missed: ``x'' = k u`` with
     ``v u <= 0.3``, HS, jumps at 1.0368, 1.0506, 1.0474 for the switch at 1.04777 were each
-    unused, and the next estimates, within 1.6e-3 of them, were not placed.)  Those still count in the estimate
-    while they are unresolved (no more than :data:`.switches.MAX_TRANSITION` nodes inside),
+    unused, and the next estimates, within 1.6e-3 of them, were not placed.)  Those still
+    count in the estimate while they are unresolved (no more than :data:`.switches.MAX_TRANSITION` nodes inside),
     so h refinement resolves them."""
     est = estimate_error(solution, ocp)
     switches = find_switches(solution, ocp)
@@ -237,7 +237,7 @@ def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray) -> tuple[E
         k = int(np.clip(np.searchsorted(est.edges, s.t, side="right") - 1, 0, values.size - 1))
         values[k] = max(values[k], e)
     jumps = [s for s in switches if not s.chatter
-             and (not continuous.size or np.min(np.abs(continuous - s.t)) > SAME_TRANSITION * span or not all(s.held))]
+             and (not all(s.held) or not continuous.size or np.min(np.abs(continuous - s.t)) > SAME_TRANSITION * span)]
     return ErrorEstimate(est.edges, values, est.per_state, est.state_names), jumps
 
 

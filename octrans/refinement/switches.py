@@ -414,7 +414,8 @@ def bang_arcs(tau: np.ndarray, switches: list[Switch], t0: float, tf: float) -> 
         if abs(jumps[j] - s.t) > slack:
             continue
         values = held.setdefault(s.control, np.full(B.size - 1, np.nan))
-        sides = ((j, s.before, B[j] >= s.since - slack, s.held[0]), (j + 1, s.after, B[j + 2] <= s.until + slack, s.held[1]))
+        sides = ((j, s.before, B[j] >= s.since - slack, s.held[0]),
+                 (j + 1, s.after, B[j + 2] <= s.until + slack, s.held[1]))
         for arc, value, inside, bang in sides:
             if inside and bang:
                 values[arc] = value if np.isnan(values[arc]) or values[arc] == value else np.inf

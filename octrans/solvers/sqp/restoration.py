@@ -230,17 +230,24 @@ def _lowest_eigenpair(H: sp.csc_matrix, A: sp.csr_matrix) -> tuple[float, np.nda
     lowest eigenpair of ``P H P``, ``P = I - A' (A A' + delta I)^-1 A`` (dense below
     :data:`DENSE_EIGEN` variables, else Lanczos)."""
     n = H.shape[0]
-    solve = sp.linalg.factorized(sp.csc_matrix(A @ A.T + LEAST_SQUARES_DELTA * sp.identity(A.shape[0])))
+    if A.shape[0]:
+        solve = sp.linalg.factorized(sp.csc_matrix(A @ A.T + LEAST_SQUARES_DELTA * sp.identity(A.shape[0])))
 
-    def project(v):
-        return v - A.T @ solve(A @ v)
+        def project(v):
+            return v - A.T @ solve(A @ v)
+    else:
+        def project(v):
+            return v
 
     if n <= DENSE_EIGEN:
         P = np.column_stack([project(e) for e in np.eye(n)])
         w, V = np.linalg.eigh(P @ (H @ P))
         return float(w[0]), V[:, 0]
     op = sp.linalg.LinearOperator((n, n), matvec=lambda v: project(H @ project(v)), dtype=float)
-    w, V = sp.linalg.eigsh(op, k=1, which="SA", tol=1e-6, maxiter=50 * n)
+    try:
+        w, V = sp.linalg.eigsh(op, k=1, which="SA", tol=1e-6, maxiter=50 * n)
+    except sp.linalg.ArpackError:                  # no convergence: no direction to offer
+        return 0.0, np.zeros(n)
     return float(w[0]), V[:, 0]
 
 

@@ -199,7 +199,8 @@ class SQPRun:
 #: the counters every result reports (zero when nothing happened)
 COUNTERS = ("qp_iterations", "warm_active_set_attempts", "warm_active_set_successes",
             "elastic_warm_active_set_attempts", "elastic_warm_active_set_successes", "restoration_steps",
-            "restoration_gauss_newton", "restoration_curvature_steps", "restoration_corrections", "polish_successes", "polish_attempts", "backtracks",
+            "restoration_gauss_newton", "restoration_curvature_steps", "restoration_corrections", "polish_successes",
+            "polish_attempts", "backtracks",
             "second_order_corrections", "elastic_iterations", "hessian_modifications", "evaluations", "face_steps",
             "face_step_failures", "face_rejections", "face_start_rejections", "primal_face_steps",
             "primal_face_step_failures")
