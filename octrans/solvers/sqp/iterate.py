@@ -74,10 +74,10 @@ class Evaluator:
         self.time += time.perf_counter() - t
         return grad, jac
 
-    def hessian(self, z, lam_g) -> sp.csc_matrix:
-        """The upper triangle of the Lagrangian's Hessian (objective weight 1)."""
+    def hessian(self, z, lam_g, objective: float = 1.0) -> sp.csc_matrix:
+        """The upper triangle of the Lagrangian's Hessian (the objective weighted by ``objective``)."""
         t = time.perf_counter()
-        H = self.hess_lag.csc(0, self.hess_lag(z, 1.0, lam_g)[0])
+        H = self.hess_lag.csc(0, self.hess_lag(z, objective, lam_g)[0])
         self.time += time.perf_counter() - t
         return H
 

@@ -207,7 +207,7 @@ def negative_curvature_step(ev: Evaluator, z, g, viol: float):
     ``u = 0`` the length's gradient vanishes, no linearisation reaches 1.2, and the SQP ended
     ``infeasible`` at iteration 0 (IPOPT: optimal in 11 iterations)."""
     sign = np.where(g > ev.ubg, 1.0, np.where(g < ev.lbg, -1.0, 0.0))
-    H = ev.symmetric(ev.hessian(z, sign)) - ev.symmetric(ev.hessian(z, np.zeros(ev.m)))
+    H = ev.symmetric(ev.hessian(z, sign, objective=0.0))
     _, J = ev.derivatives(z)
     kappa, v = _lowest_eigenpair(H, sp.csr_matrix(J)[sign == 0])
     if not kappa < -CURVATURE_FLOOR * max(float(np.max(np.abs(H.data), initial=0.0)), 1e-300):
@@ -230,17 +230,13 @@ def _lowest_eigenpair(H: sp.csc_matrix, A: sp.csr_matrix) -> tuple[float, np.nda
     lowest eigenpair of ``P H P``, ``P = I - A' (A A' + delta I)^-1 A`` (dense below
     :data:`DENSE_EIGEN` variables, else Lanczos)."""
     n = H.shape[0]
-    if A.shape[0]:
-        solve = sp.linalg.factorized(sp.csc_matrix(A @ A.T + LEAST_SQUARES_DELTA * sp.identity(A.shape[0])))
+    gram = sp.linalg.splu(sp.csc_matrix(A @ A.T + LEAST_SQUARES_DELTA * sp.identity(A.shape[0]))) if A.shape[0] else None
 
-        def project(v):
-            return v - A.T @ solve(A @ v)
-    else:
-        def project(v):
-            return v
+    def project(v):
+        return v if gram is None else v - A.T @ gram.solve(A @ v)
 
     if n <= DENSE_EIGEN:
-        P = np.column_stack([project(e) for e in np.eye(n)])
+        P = project(np.eye(n))
         w, V = np.linalg.eigh(P @ (H @ P))
         return float(w[0]), V[:, 0]
     op = sp.linalg.LinearOperator((n, n), matvec=lambda v: project(H @ project(v)), dtype=float)
