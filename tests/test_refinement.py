@@ -565,3 +565,16 @@ def test_the_estimate_sees_states_leaving_their_bounds_between_the_nodes():
     assert sol.objective < 2.5 - 1e-5                  # infeasible between the nodes
     excursion = sol.verify().violations["bounds of state v"].value
     assert excursion > 1e-3 and sol.error_estimate.max > 0.2 * excursion
+
+
+@pytest.mark.slow
+def test_a_coarsened_mesh_whose_optimum_exploits_it_is_discarded():
+    """The hang glider (Betts 2010, Sec. 6.5: x(t_f) = 1248.031), LGR from its default mesh: the
+    922-point mesh merged segments that had been far below the tolerance, and its discrete
+    optimum used the coarser segments (estimate 0.2 -> 2); the refinement went on coarsening
+    and ended its sixth mesh 1.7e-2 from the optimum (estimate 2.6).  Now that mesh is discarded
+    and the last one refined again without merging: the sixth mesh is within 1e-6."""
+    sol = oc.solve(oc.problem("hang-glider"), "lgr", tolerance=1e-6, max_mesh_iterations=6)
+    assert abs(sol.objective - 1248.031) / 1248.031 < 1e-6
+    assert [h.discarded for h in sol.mesh_history].count(True) == 1
+    assert sol.error_estimate.max < 1e-3 and sol.status == oc.Status.OPTIMAL_INACCURATE

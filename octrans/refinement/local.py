@@ -35,6 +35,8 @@ class HMesh:
     tau: np.ndarray
     parent_error: np.ndarray
     added: np.ndarray
+    #: the nodes of the previous mesh that building this one removed
+    removed: int = 0
 
     @classmethod
     def start(cls, tau: np.ndarray) -> HMesh:
@@ -65,13 +67,14 @@ def refine_everywhere(mesh: HMesh, errors: np.ndarray, tolerance: float, order: 
 
 
 def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray,
-             grading: float = GRADING, protected: np.ndarray | None = None) -> HMesh:
-    """The next mesh: points added where ``errors > tolerance``, removed where far below (never a
-    node marked in ``protected``), and a repeated node (a control jump) at each of the
-    normalised times ``jumps``."""
+             grading: float = GRADING, protected: np.ndarray | None = None,
+             removal_margin: float = REMOVAL_MARGIN) -> HMesh:
+    """The next mesh: points added where ``errors > tolerance``, removed where merged intervals
+    would stay below ``removal_margin`` times it (never a node marked in ``protected``; 0: none
+    removed), and a repeated node (a control jump) at each of the normalised times ``jumps``."""
     tau = mesh.tau
     q = interval_orders(mesh, errors, order)
-    keep = _kept_nodes(tau, errors, q, tolerance)
+    keep = _kept_nodes(tau, errors, q, removal_margin * tolerance)
     if protected is not None:
         keep |= protected
     new = [tau[keep]]
@@ -80,13 +83,13 @@ def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jump
         new.append(np.linspace(tau[k], tau[k + 1], n_add + 2)[1:-1])
     tau_new = place_jumps(graded(np.sort(np.concatenate(new)), grading), jumps)
     parent, added = _lineage(tau, errors, tau_new)
-    return HMesh(tau_new, parent, added)
+    return HMesh(tau_new, parent, added, removed=int(np.count_nonzero(~keep)))
 
 
-def _kept_nodes(tau: np.ndarray, errors: np.ndarray, q: np.ndarray, tolerance: float) -> np.ndarray:
-    """False for an interior node between two intervals that merged would stay below
-    ``REMOVAL_MARGIN tol`` (each error times ``2^q``); never two in a row, never a jump node
-    or its neighbours, never below 3 nodes."""
+def _kept_nodes(tau: np.ndarray, errors: np.ndarray, q: np.ndarray, limit: float) -> np.ndarray:
+    """False for an interior node between two intervals that merged would stay below ``limit``
+    (each error times ``2^q``); never two in a row, never a jump node or its neighbours, never
+    below 3 nodes."""
     n = tau.size
     keep = np.ones(n, dtype=bool)
     near_jump = np.zeros(n, dtype=bool)
@@ -94,7 +97,7 @@ def _kept_nodes(tau: np.ndarray, errors: np.ndarray, q: np.ndarray, tolerance: f
         near_jump[max(i - 1, 0):i + 3] = True
     merged = np.maximum(errors[:-1] * 2.0 ** q[:-1], errors[1:] * 2.0 ** q[1:])
     for i in range(1, n - 1):
-        if (not near_jump[i] and keep[i - 1] and merged[i - 1] < REMOVAL_MARGIN * tolerance
+        if (not near_jump[i] and keep[i - 1] and merged[i - 1] < limit
                 and n - np.count_nonzero(~keep) > 3):
             keep[i] = False
     return keep

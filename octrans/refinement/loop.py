@@ -14,6 +14,7 @@ barrier is gone) is discarded.  A refinement that does not reach the tolerance w
 """
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
@@ -23,8 +24,8 @@ import numpy as np
 from ..solvers.duals import complementarity_gap
 from ..status import Status
 from .error import ErrorEstimate, estimate_error
-from .local import HMesh, refine_everywhere, refine_h
-from .pseudospectral import PSMesh, legendre_decay, refine_ph
+from .local import REMOVAL_MARGIN, HMesh, refine_everywhere, refine_h
+from .pseudospectral import MERGE_MARGIN, PSMesh, legendre_decay, refine_ph
 from .switches import (
     SAME_TRANSITION,
     Switch,
@@ -67,6 +68,13 @@ NEAR_TOLERANCE = 10.0
 #: tight solver took it to 1764 points).  Not on bang-bang problems: on the rigid tether the
 #: tighter solve's estimate rose too (2.3e-7 -> 6.4e-5) but its Δa was the converged one
 CHATTER_GROWTH = 2.0
+#: a mesh built by removing points or merging segments whose estimate comes out above the
+#: tolerance and this factor above the last mesh's is discarded, and the last mesh refined again
+#: without coarsening, as is every later one.  A coarser region admits a discrete optimum that
+#: exploits it (the hang glider, Betts 2010 Sec. 6.5: trapezoidal 5.9e-5 on 3576 nodes, then
+#: 2.36 and x_f 1258.03 against 1248.03 on 4149 nodes with intervals of 1.85 s merged to 2.7 s;
+#: LGR 8.9e-5, then 0.43 on a mesh with 195 points fewer, and so on to its tenth mesh)
+REGRESSION = 10.0
 
 
 @dataclass(frozen=True)
@@ -91,7 +99,8 @@ class MeshRecord:
     solver_gap: float = 0.0
     #: a re-solve of the previous record's mesh with a tighter solver tolerance (:func:`refine`)
     tightened: bool = False
-    #: that re-solve, not kept (worse than the first solve, on a singular arc): the record before is
+    #: not kept: a tighter re-solve worse than the first solve on a singular arc (the record before
+    #: is kept), or a coarsened mesh whose estimate regressed (:data:`REGRESSION`)
     discarded: bool = False
     #: the solve warm-started from the previous mesh failed and this one is from the initial guess
     restarted: bool = False
@@ -105,12 +114,22 @@ class HStrategy:
         self.cls, self.order = type(scheme), int(scheme.order or 2)
         self.mesh = HMesh.start(scheme.tau)
         self.grading = float(scheme.mesh_grading)
+        #: nodes go where merged intervals stay below this times the tolerance (0: none go)
+        self.removal_margin = REMOVAL_MARGIN
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
         protected = steep_nodes(solution, solution._ocp)          # one per node of self.mesh
         self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, normalised_times(switches, solution),
-                             self.grading, protected)
+                             self.grading, protected, self.removal_margin)
         return self.scheme(switches, solution)
+
+    @property
+    def coarsened(self) -> bool:
+        """Building the current mesh removed nodes."""
+        return self.mesh.removed > 0
+
+    def stop_coarsening(self):
+        self.removal_margin = 0.0
 
     def scheme(self, switches: list[Switch], solution):
         """The scheme on :attr:`mesh`."""
@@ -194,12 +213,22 @@ class PHStrategy:
         self.cls = type(scheme)
         self.mesh = PSMesh(np.asarray(scheme.breaks, dtype=float), np.asarray(scheme.degrees, dtype=int))
         self.pinned = np.zeros(0)
+        #: segments merge where merged they stay below this times the tolerance (0: none merge)
+        self.merge_margin = MERGE_MARGIN
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
         decay = legendre_decay(solution, estimate.edges, self.mesh.degrees)
         self.mesh, self.pinned = refine_ph(self.mesh, estimate.values, decay, tolerance,
-                                           normalised_times(switches, solution), self.pinned)
+                                           normalised_times(switches, solution), self.pinned, self.merge_margin)
         return self.cls(degree=[int(d) for d in self.mesh.degrees], breaks=self.mesh.breaks)
+
+    @property
+    def coarsened(self) -> bool:
+        """Building the current mesh merged segments."""
+        return self.mesh.merged > 0
+
+    def stop_coarsening(self):
+        self.merge_margin = 0.0
 
     def jumps(self, solution) -> np.ndarray:
         return self.pinned
@@ -257,8 +286,9 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     estimate is met, or has stalled within :data:`NEAR_TOLERANCE` of it, a solve whose gap
     exceeds :data:`GAP_SHARE` of the tolerance is redone on the same mesh with the tighter
     solver (once), which then solves any further mesh, unless that solve is worse on a
-    singular arc (:data:`CHATTER_GROWTH`): then the first solve and its solver go on.  The
-    result is the last kept Solution with ``error_estimate`` and ``mesh_history`` set.
+    singular arc (:data:`CHATTER_GROWTH`): then the first solve and its solver go on.  A
+    coarsened mesh whose estimate regressed is discarded (:data:`REGRESSION`).  The result is
+    the last kept Solution with ``error_estimate`` and ``mesh_history`` set.
     ``free_switches``: the jumps placed at switches have their times free (:class:`FreeSwitches`).
     """
     strategy = (FREE_SWITCH_STRATEGIES if free_switches else STRATEGIES)[scheme.refinement](scheme)
@@ -270,6 +300,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     first = None                       # the mesh's first solve, while a tighter solver redoes it
     previous = np.inf                  # the last mesh's largest estimate
     restarted = False                  # this mesh's solve is from the initial guess, after a warm one failed
+    before = None                      # the last mesh, while the coarsened mesh built from it is judged
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
@@ -286,11 +317,17 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             history[-1] = replace(history[-1], discarded=True)
             note = _chatter_note(first.solution, est.max)
             solve_on, sol, est, switches = first.solve_on, first.solution, first.estimate, first.switches
-        first = None
+        elif before is not None and est.max > max(tolerance, REGRESSION * before.estimate.max):
+            # the coarsened mesh let the discrete optimum exploit it: back to the last mesh, and
+            # refine it (and every later one) without coarsening
+            history[-1] = replace(history[-1], discarded=True)
+            strategy, scheme, sol, est, switches, previous = before.restored()
+            strategy.stop_coarsening()
+        first, before = None, None
         last_good = sol
         met = est.max <= tolerance
         stalled = est.max > STALL_RATIO * previous and est.max <= NEAR_TOLERANCE * tolerance
-        previous = est.max
+        prior, previous = previous, est.max
         tighter = _tighter(tighten, sol, tolerance) if met or stalled else None
         if met and tighter is None:
             break
@@ -302,13 +339,20 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             solve_on, tighten = tighter, None
             sol = solve_on(scheme, sol)
             continue
+        kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior)
         next_scheme = strategy.next(sol, est, tolerance, switches)
-        size = _mesh_size(next_scheme)
-        if size > max_nodes:
+        if (size := _mesh_size(next_scheme)) > max_nodes:
             reason = f"the next mesh would have {size} points, more than max_nodes={max_nodes}"
             break
-        scheme = next_scheme
+        scheme, before = next_scheme, (kept if strategy.coarsened else None)
         sol, restarted = _warm_or_restarted(solve_on, scheme, sol, guess)
+    return _finished(last_good, sol, history, t_start, gap_open, tolerance, reason, note)
+
+
+def _finished(last_good, sol, history: list[MeshRecord], t_start: float, gap_open: bool, tolerance: float,
+              reason: str, note: str):
+    """The refinement's result: the last kept solution (else the failed first one) with its mesh
+    history, time, status and message."""
     final = last_good if last_good is not None else sol
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - t_start
@@ -352,6 +396,23 @@ class FirstSolve:
     solution: object
     estimate: ErrorEstimate
     switches: list
+
+
+@dataclass(frozen=True)
+class LastMesh:
+    """The last mesh (its strategy before it built the next one, scheme, solution, estimate,
+    switches and the largest estimate of the mesh before it), kept while the coarsened mesh
+    built from it is judged (:data:`REGRESSION`)."""
+
+    strategy: object
+    scheme: object
+    solution: object
+    estimate: ErrorEstimate
+    switches: list
+    previous: float
+
+    def restored(self) -> tuple:
+        return self.strategy, self.scheme, self.solution, self.estimate, self.switches, self.previous
 
 
 def _chatter_note(first, estimate: float) -> str:

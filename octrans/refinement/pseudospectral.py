@@ -40,6 +40,8 @@ class PSMesh:
 
     breaks: np.ndarray
     degrees: np.ndarray
+    #: the merges of neighbouring segments that building this mesh made
+    merged: int = 0
 
 
 def legendre_decay(solution, edges: np.ndarray, degrees: np.ndarray) -> np.ndarray:
@@ -79,8 +81,11 @@ def _slowest_decay(a: np.ndarray) -> float:
 
 
 def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: float,
-              switches: np.ndarray, pinned: np.ndarray) -> tuple[PSMesh, np.ndarray]:
-    """The next mesh and its pinned (switch) breaks; ``pinned`` are the current mesh's."""
+              switches: np.ndarray, pinned: np.ndarray,
+              merge_margin: float = MERGE_MARGIN) -> tuple[PSMesh, np.ndarray]:
+    """The next mesh and its pinned (switch) breaks; ``pinned`` are the current mesh's.  Segments
+    merge where their merged error would stay below ``merge_margin`` times the tolerance (0:
+    none merge)."""
     breaks, degrees = [mesh.breaks[0]], []
     for k in range(errors.size):
         a, b, N = mesh.breaks[k], mesh.breaks[k + 1], int(mesh.degrees[k])
@@ -97,8 +102,9 @@ def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: fl
             breaks.extend(np.linspace(a, b, B + 1)[1:])
             degrees.extend([MIN_DEGREE] * B)
     new = PSMesh(np.array(breaks), np.array(degrees, dtype=int))
-    new = _merge(new, _errors_on(mesh, errors, new), tolerance, pinned)
-    return place_switches(new, switches, pinned)
+    new = _merge(new, _errors_on(mesh, errors, new), merge_margin * tolerance, pinned)
+    placed, breaks = place_switches(new, switches, pinned)
+    return PSMesh(placed.breaks, placed.degrees, merged=new.merged), breaks
 
 
 def _errors_on(old: PSMesh, errors: np.ndarray, new: PSMesh) -> np.ndarray:
@@ -108,21 +114,22 @@ def _errors_on(old: PSMesh, errors: np.ndarray, new: PSMesh) -> np.ndarray:
     return np.where(errors[k] > 0, errors[k], 0.0)
 
 
-def _merge(mesh: PSMesh, errors: np.ndarray, tolerance: float, pinned: np.ndarray) -> PSMesh:
-    """Merge neighbours whose errors times ``2^(N+1)`` stay below ``MERGE_MARGIN tol``; a pinned
-    break stays."""
+def _merge(mesh: PSMesh, errors: np.ndarray, limit: float, pinned: np.ndarray) -> PSMesh:
+    """Merge neighbours whose errors times ``2^(N+1)`` stay below ``limit``; a pinned break
+    stays."""
     b, d = list(mesh.breaks), list(mesh.degrees)
     e = list(errors)
-    k = 0
+    k, merged = 0, 0
     while k < len(d) - 1:
         N = max(d[k], d[k + 1])
         if (not np.any(np.isclose(b[k + 1], pinned, rtol=0, atol=1e-12))
-                and max(e[k], e[k + 1]) * 2.0 ** (N + 1) < MERGE_MARGIN * tolerance):
+                and max(e[k], e[k + 1]) * 2.0 ** (N + 1) < limit):
             del b[k + 1]
             d[k:k + 2] = [N]
             e[k:k + 2] = [max(e[k], e[k + 1]) * 2.0 ** (N + 1)]
+            merged += 1
         k += 1
-    return PSMesh(np.array(b), np.array(d, dtype=int))
+    return PSMesh(np.array(b), np.array(d, dtype=int), merged=merged)
 
 
 def place_switches(mesh: PSMesh, switches: np.ndarray, pinned: np.ndarray) -> tuple[PSMesh, np.ndarray]:

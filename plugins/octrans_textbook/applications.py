@@ -1,14 +1,15 @@
 """Published application problems of the optimal control literature, with reference optima.
 
-Four problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
+Five problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
 transcriptions and NLP solvers, each exercising what the textbook problems of :mod:`.suite` do
 not: four controls under two path inequalities (free-flying robot), a bang-singular-bang
 control of a stiff reaction (catalyst mixing), a singular arc under free final time with
-exponential drag (Goddard rocket), and six states of very different sizes with a free final
-time (Space Shuttle re-entry).  :data:`APPLICATIONS` gives their reference optima and sources;
+exponential drag (Goddard rocket), six states of very different sizes with a free final
+time (Space Shuttle re-entry), and three coupled bang-bang controls (robot arm).  :data:`APPLICATIONS` gives their reference optima and sources;
 they are merged into :data:`~octrans_textbook.suite.SUITE`.  The Alp rider (Betts), whose fixed
 meshes end in local minima, is here too but listed with the refinement cases
-(:data:`~octrans_textbook.suite.REFINEMENT_CASES`).
+(:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so is the hang glider, whose coarse
+meshes admit discrete optima far from the true one.
 """
 from __future__ import annotations
 
@@ -196,6 +197,74 @@ def alp_rider() -> oc.Problem:
     return p
 
 
+@with_optimum("robot-arm")
+def robot_arm() -> oc.Problem:
+    r"""Minimum-time motion of a robot arm (Monsanto's; COPS 3.0 problem 8, Dolan, More & Munson
+    2004): an arm of length ``L = 5`` turned by ``theta``, tilted by ``phi`` and slid by ``rho``::
+
+        min  t_f
+        L rho'' = u_rho,   I_theta theta'' = u_theta,   I_phi phi'' = u_phi,   |u| <= 1
+        I_phi = ((L - rho)^3 + rho^3) / 3,   I_theta = I_phi sin(phi)^2
+        (rho, theta, phi)(0) = (4.5, 0, pi/4),   (rho, theta, phi)(t_f) = (4.5, 2 pi/3, pi/4),
+        at rest at both ends,   0 <= rho <= L,   |theta| <= pi,   0 <= phi <= pi
+
+    Three bang-bang controls with switches of their own, coupled through the inertias.
+    """
+    p = oc.Problem("robot-arm")
+    p.description = "Robot arm: three bang-bang controls, minimum time (COPS 8)"
+    length = 5.0
+    rho = p.state("rho", initial=4.5, final=4.5, bounds=(0.0, length))
+    theta = p.state("theta", initial=0.0, final=2.0 * math.pi / 3.0, bounds=(-math.pi, math.pi))
+    phi = p.state("phi", initial=math.pi / 4.0, final=math.pi / 4.0, bounds=(0.0, math.pi))
+    rho_dot, theta_dot, phi_dot = (p.state(f"{name}_dot", initial=0.0, final=0.0) for name in ("rho", "theta", "phi"))
+    u_rho, u_theta, u_phi = (p.control(f"u_{name}", bounds=(-1.0, 1.0)) for name in ("rho", "theta", "phi"))
+    p.final_time(guess=1.0, bounds=(0.1, 20.0))
+    inertia_phi = ((length - rho) ** 3 + rho**3) / 3.0
+    p.dynamics({rho: rho_dot, theta: theta_dot, phi: phi_dot, rho_dot: u_rho / length,
+                theta_dot: u_theta / (inertia_phi * np.sin(phi) ** 2), phi_dot: u_phi / inertia_phi})
+    p.minimize(p.tf)
+    return p
+
+
+@with_optimum("hang-glider")
+def hang_glider() -> oc.Problem:
+    r"""Range of a hang glider through a thermal (Bulirsch, Nerz, Pesch & von Stryk 1993; Betts
+    2010, *Practical Methods ...*, 2nd ed., Sec. 6.5; COPS 3.0 problem 11)::
+
+        max  x(t_f),   t_f free
+        x' = vx,  y' = vy,  vx' = (-L sin eta - D cos eta) / m,  vy' = (L cos eta - D sin eta) / m - g
+        updraft u_a = u_M (1 - X) exp(-X),  X = (x / R - 2.5)^2,   V_y = vy - u_a,
+        v = sqrt(vx^2 + V_y^2),  sin eta = V_y / v,  cos eta = vx / v,
+        L = c_L rho S v^2 / 2,   D = (c0 + k c_L^2) rho S v^2 / 2,   0 <= c_L <= 1.4
+        (x, y, vx, vy)(0) = (0, 1000, 13.2275675, -1.28750052),   (y, vx, vy)(t_f) = (900, 13.2275675, -1.28750052)
+
+    with ``u_M = 2.5``, ``R = 100``, ``m = 100``, ``S = 14``, ``rho = 1.13``, ``c0 = 0.034``,
+    ``k = 0.069662`` and ``g = 9.80665`` (Betts' values; COPS has ``g = 9.81``).  The lift
+    coefficient rides its upper bound through the thermal.  On coarse meshes the discrete
+    optimum exploits the discretisation (LGR on 40 segments of degree 5 flies 5185 m; verify()
+    flags it), so it is a refinement case.
+    """
+    p = oc.Problem("hang-glider")
+    p.description = "Hang glider: maximum range through a thermal (Betts Sec. 6.5)"
+    u_max, radius, mass, area, rho_air, c0, k, g = 2.5, 100.0, 100.0, 14.0, 1.13, 0.034, 0.069662, 9.80665
+    vx0, vy0 = 13.2275675, -1.28750052
+    x = p.state("x", initial=0.0, bounds=(0.0, None), guess=(0.0, 1250.0), scale=1000.0)
+    y = p.state("y", initial=1000.0, final=900.0, scale=1000.0)
+    vx = p.state("vx", initial=vx0, final=vx0, bounds=(0.0, None), scale=10.0)
+    vy = p.state("vy", initial=vy0, final=vy0)
+    c_lift = p.control("cL", bounds=(0.0, 1.4), guess=1.0)
+    p.final_time(guess=100.0, bounds=(10.0, 200.0))
+    X = (x / radius - 2.5) ** 2
+    vy_air = vy - u_max * (1.0 - X) * np.exp(-X)
+    speed = np.sqrt(vx**2 + vy_air**2)
+    q = 0.5 * rho_air * area * speed**2
+    lift, drag = q * c_lift, q * (c0 + k * c_lift**2)
+    p.dynamics({x: vx, y: vy, vx: (-lift * vy_air - drag * vx) / (mass * speed),
+                vy: (lift * vx - drag * vy_air) / (mass * speed) - g})
+    p.maximize(p.final(x))
+    return p
+
+
 #: registered name -> reference optimum and its source, as in :data:`~octrans_textbook.suite.SUITE`
 APPLICATIONS: dict[str, dict] = {
     "free-flying-robot": {
@@ -243,5 +312,15 @@ APPLICATIONS: dict[str, dict] = {
                   "(721 points) agreeing to 1e-11",
         "digits": 10,
         "kind": "scaling-free-final-time",
+    },
+    "robot-arm": {
+        "factory": "octrans_textbook.applications:robot_arm",
+        "reference": 9.1409117,
+        "published": 9.141,
+        "source": "COPS 3.0 problem 8 (Dolan, More & Munson 2004), whose trapezoidal discretisations give "
+                  "t_f = 9.141; 8 digits by mesh refinement to 1e-9 with IPOPT at tol 1e-12, Hermite-Simpson "
+                  "(492 nodes: 9.14091170) and LGL (481 points: 9.14091170) agreeing to 7e-10",
+        "digits": 8,
+        "kind": "bang-bang-free-final-time",
     },
 }

@@ -521,6 +521,16 @@ REFINEMENT_CASES = {
         "digits": 9,
         "kind": "stiff-path-inequality",
     },
+    "hang-glider": {
+        "factory": "octrans_textbook.applications:hang_glider",
+        "reference": 1248.0310255,
+        "published": 1248.031,
+        "source": "Bulirsch, Nerz, Pesch & von Stryk 1993; Betts 2010, Sec. 6.5: x(t_f) = 1248.031; 11 digits "
+                  "by mesh refinement to 1e-9 with IPOPT at tol 1e-12, Hermite-Simpson (4995 nodes: "
+                  "1248.0310254972) and LGL (3553 points: 1248.0310254956) agreeing to 1.3e-12",
+        "digits": 11,
+        "kind": "coarse-mesh-exploit",
+    },
 }
 
 
