@@ -836,6 +836,21 @@ def test_free_flying_robot_with_lgr_converges_to_ipopts_optimum():
     assert sq.stats["iterations"] < 200
 
 
+def test_a_kkt_step_whose_primal_dual_iteration_cycles_is_found_by_the_primal_one():
+    """COPS' robot arm (three bang-bang controls, minimum time), LGR 40 x 5: the convexification
+    shift is ~0.1 |H|, and the inertia-corrected KKT step on OSQP's face did not settle (the
+    primal-dual active-set iteration cycles on its near-vertex faces: 32 failures in 40
+    iterations), so every step was damped by the shift and the SQP crept to IPOPT's optimum in
+    164 iterations.  The primal active-set method from the polished QP solution then solves the
+    face: 12 iterations."""
+    p = oc.problem("robot-arm")
+    ip = oc.solve(p, "lgr", segments=40, degree=5, solver_options={"tol": 1e-12})
+    sq = oc.solve(p, "lgr", segments=40, degree=5, solver="sqp", solver_options={"max_iter": 40})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert abs(sq.objective - ip.objective) <= 1e-8 * ip.objective
+    assert sq.stats["primal_face_steps"] > 0
+
+
 def test_restoration_accepts_full_steps_against_recent_violations():
     """The brachistochrone with LGL, 40 x 5: its guess (``v = 0``) makes the first QP infeasible,
     and the restoration's full steps, which the constraints' curvature makes increase the

@@ -195,6 +195,16 @@ class StepComputer:
             # (up to that shift) with the right inertia, as in IPOPT's inertia correction
             kkt_step = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
                                          tries=KKT_TRIES, delta_max=mod.shift)
+            if kkt_step is None and qp.info.get("by") == "active_set_polish" \
+                    and it.kkt.primal <= self.s.acceptable_tol:
+                # the primal-dual iteration cycles on near-vertex faces (COPS' robot arm, LGR 40 x 5:
+                # 32 of its KKT steps unsettled, the shift of 0.1 then damping every step, 164
+                # iterations); the primal one from the polished solution does not (12 iterations).
+                # Near feasibility only: far from it the damped step is the safer one (the
+                # brachistochrone, LGR 40 x 5: one primal KKT step at a violation of 0.4 took the
+                # solve 15 -> 29 iterations)
+                kkt_step = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale,
+                                             tries=KKT_TRIES, delta_max=mod.shift, primal=True)
             if kkt_step is not None:
                 return Step(kkt_step.x, kkt_step.y, kkt_step, P, data, mod)
         if face_first and qp.ok:
