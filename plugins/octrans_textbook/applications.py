@@ -1,11 +1,12 @@
 """Published application problems of the optimal control literature, with reference optima.
 
-Five problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
+Six problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
 transcriptions and NLP solvers, each exercising what the textbook problems of :mod:`.suite` do
 not: four controls under two path inequalities (free-flying robot), a bang-singular-bang
 control of a stiff reaction (catalyst mixing), a singular arc under free final time with
 exponential drag (Goddard rocket), six states of very different sizes with a free final
-time (Space Shuttle re-entry), and three coupled bang-bang controls (robot arm).  :data:`APPLICATIONS` gives their reference optima and sources;
+time (Space Shuttle re-entry), three coupled bang-bang controls (robot arm), and a bang arc
+into a singular one over a fixed horizon (Lotka-Volterra fishing).  :data:`APPLICATIONS` gives their reference optima and sources;
 they are merged into :data:`~octrans_textbook.suite.SUITE`.  The Alp rider (Betts), whose fixed
 meshes end in local minima, is here too but listed with the refinement cases
 (:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so is the hang glider, whose coarse
@@ -265,6 +266,31 @@ def hang_glider() -> oc.Problem:
     return p
 
 
+@with_optimum("lotka-volterra-fishing")
+def lotka_volterra_fishing() -> oc.Problem:
+    r"""The Lotka-Volterra fishing problem with the fishing decision relaxed to ``[0, 1]`` (Sager
+    2005, *Numerical methods for mixed-integer optimal control problems*; the mintOC benchmark
+    library)::
+
+        min  int_0^12 (x0 - 1)^2 + (x1 - 1)^2 dt
+        x0' = x0 - x0 x1 - 0.4 x0 w,   x1' = -x1 + x0 x1 - 0.2 x1 w,   0 <= w <= 1
+        (x0, x1)(0) = (0.5, 0.7)
+
+    Fishing drives prey and predator to the steady state ``(1, 1)``: a bang arc ``w = 1``, then a
+    singular arc on which ``w`` holds them near it (the relaxed optimum; the integer one chatters).
+    """
+    p = oc.Problem("lotka-volterra-fishing")
+    p.description = "Lotka-Volterra fishing, relaxed: bang then singular arc (mintOC)"
+    prey = p.state("x0", initial=0.5, bounds=(0.0, None))
+    predator = p.state("x1", initial=0.7, bounds=(0.0, None))
+    fishing = p.control("w", bounds=(0.0, 1.0), guess=0.5)
+    p.final_time(12.0)
+    p.dynamics({prey: prey - prey * predator - 0.4 * prey * fishing,
+                predator: -predator + prey * predator - 0.2 * predator * fishing})
+    p.minimize(p.integral((prey - 1.0) ** 2 + (predator - 1.0) ** 2))
+    return p
+
+
 #: registered name -> reference optimum and its source, as in :data:`~octrans_textbook.suite.SUITE`
 APPLICATIONS: dict[str, dict] = {
     "free-flying-robot": {
@@ -322,5 +348,15 @@ APPLICATIONS: dict[str, dict] = {
                   "(492 nodes: 9.14091170) and LGL (481 points: 9.14091170) agreeing to 7e-10",
         "digits": 8,
         "kind": "bang-bang-free-final-time",
+    },
+    "lotka-volterra-fishing": {
+        "factory": "octrans_textbook.applications:lotka_volterra_fishing",
+        "reference": 1.344081188,
+        "published": 1.34408,
+        "source": "Sager 2005 (relaxed Lotka-Volterra fishing; mintOC): 1.34408; 10 digits by mesh refinement "
+                  "to 1e-9 with IPOPT at tol 1e-12, Hermite-Simpson (416 nodes: 1.3440811883) and LG (708 "
+                  "points: 1.3440811886) agreeing to 2e-10",
+        "digits": 9,
+        "kind": "singular-arc",
     },
 }
