@@ -321,7 +321,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             # the coarsened mesh let the discrete optimum exploit it: back to the last mesh, and
             # refine it (and every later one) without coarsening
             history[-1] = replace(history[-1], discarded=True)
-            strategy, scheme, sol, est, switches, previous = before.restored()
+            strategy, scheme, sol, est, switches, previous, continuous = before.restored()
             strategy.stop_coarsening()
         first, before = None, None
         last_good = sol
@@ -339,7 +339,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             solve_on, tighten = tighter, None
             sol = solve_on(scheme, sol)
             continue
-        kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior)
+        kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior, continuous)
         next_scheme = strategy.next(sol, est, tolerance, switches)
         if (size := _mesh_size(next_scheme)) > max_nodes:
             reason = f"the next mesh would have {size} points, more than max_nodes={max_nodes}"
@@ -401,8 +401,8 @@ class FirstSolve:
 @dataclass(frozen=True)
 class LastMesh:
     """The last mesh (its strategy before it built the next one, scheme, solution, estimate,
-    switches and the largest estimate of the mesh before it), kept while the coarsened mesh
-    built from it is judged (:data:`REGRESSION`)."""
+    switches, the largest estimate of the mesh before it and the transitions found continuous
+    so far), kept while the coarsened mesh built from it is judged (:data:`REGRESSION`)."""
 
     strategy: object
     scheme: object
@@ -410,9 +410,11 @@ class LastMesh:
     estimate: ErrorEstimate
     switches: list
     previous: float
+    continuous: np.ndarray
 
     def restored(self) -> tuple:
-        return self.strategy, self.scheme, self.solution, self.estimate, self.switches, self.previous
+        return (self.strategy, self.scheme, self.solution, self.estimate, self.switches, self.previous,
+                self.continuous)
 
 
 def _chatter_note(first, estimate: float) -> str:
