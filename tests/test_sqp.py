@@ -842,7 +842,7 @@ def test_a_kkt_step_whose_primal_dual_iteration_cycles_is_found_by_the_primal_on
     primal-dual active-set iteration cycles on its near-vertex faces: 32 failures in 40
     iterations), so every step was damped by the shift and the SQP crept to IPOPT's optimum in
     164 iterations.  The primal active-set method from the polished QP solution then solves the
-    face: 12 iterations."""
+    face: 15 iterations."""
     p = oc.problem("robot-arm")
     ip = oc.solve(p, "lgr", segments=40, degree=5, solver_options={"tol": 1e-12})
     sq = oc.solve(p, "lgr", segments=40, degree=5, solver="sqp", solver_options={"max_iter": 40})

@@ -103,8 +103,8 @@ def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: fl
             degrees.extend([MIN_DEGREE] * B)
     new = PSMesh(np.array(breaks), np.array(degrees, dtype=int))
     new = _merge(new, _errors_on(mesh, errors, new), merge_margin * tolerance, pinned)
-    placed, breaks = place_switches(new, switches, pinned)
-    return PSMesh(placed.breaks, placed.degrees, merged=new.merged), breaks
+    placed, pinned_next = place_switches(new, switches, pinned)
+    return PSMesh(placed.breaks, placed.degrees, merged=new.merged), pinned_next
 
 
 def _errors_on(old: PSMesh, errors: np.ndarray, new: PSMesh) -> np.ndarray:

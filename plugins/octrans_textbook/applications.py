@@ -242,7 +242,7 @@ def hang_glider() -> oc.Problem:
     with ``u_M = 2.5``, ``R = 100``, ``m = 100``, ``S = 14``, ``rho = 1.13``, ``c0 = 0.034``,
     ``k = 0.069662`` and ``g = 9.80665`` (Betts' values; COPS has ``g = 9.81``).  The lift
     coefficient rides its upper bound through the thermal.  On coarse meshes the discrete
-    optimum exploits the discretisation (LGR on 40 segments of degree 5 flies 5185 m; verify()
+    optimum exploits the discretisation (LGR on 40 segments of degree 5 flies 5184 m; verify()
     flags it), so it is a refinement case.
     """
     p = oc.Problem("hang-glider")

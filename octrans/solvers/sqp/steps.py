@@ -199,7 +199,7 @@ class StepComputer:
                     and it.kkt.primal <= self.s.acceptable_tol:
                 # the primal-dual iteration cycles on near-vertex faces (COPS' robot arm, LGR 40 x 5:
                 # 32 of its KKT steps unsettled, the shift of 0.1 then damping every step, 164
-                # iterations); the primal one from the polished solution does not (12 iterations).
+                # iterations); the primal one from the polished solution does not (15 iterations).
                 # Near feasibility only: far from it the damped step is the safer one (the
                 # brachistochrone, LGR 40 x 5: one primal KKT step at a violation of 0.4 took the
                 # solve 15 -> 29 iterations)
