@@ -851,6 +851,36 @@ def test_a_kkt_step_whose_primal_dual_iteration_cycles_is_found_by_the_primal_on
     assert sq.stats["primal_face_steps"] > 0
 
 
+def test_a_qp_solution_that_leaves_augmented_lagrangian_bounds_is_solved_again_without_them():
+    """Orbit raising, trapezoidal 200 nodes: the convexification adds ``rho e_i e_i'`` on the
+    bounds active at the current multipliers; where the QP's solution leaves one, that term damps
+    the step off it and stays in the next iterate's stationarity (no multiplier takes it), so
+    the SQP converged linearly: 43 iterations.  Re-solved without the bounds it left
+    (``steps.RESETTLE``), 21 (measured) to IPOPT's optimum."""
+    p = oc.problem("orbit-raising")
+    ip = oc.solve(p, "trapezoidal", nodes=200, solver_options={"tol": 1e-12})
+    sq = oc.solve(p, "trapezoidal", nodes=200, solver="sqp", solver_options={"max_iter": 30})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert abs(sq.objective - ip.objective) <= 1e-8 * abs(ip.objective)
+    assert sq.stats["resettled_qps"] > 0
+
+
+@pytest.mark.slow
+def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
+    """The tumour anti-angiogenesis problem (GPOPS-II's example): states ~1e4, objective
+    gradient 1e4 at the guess.  Unscaled, the convexification's weights and shifts (tuned where
+    gradients are ~1) damped every step and the SQP crept to 300 iterations (trapezoidal 200
+    nodes: ``max_iterations`` at 7571.36); scaled to gradient 1 (``max_gradient``) it converges
+    in 40 (measured) to IPOPT's optimum, ``tol`` holding for the scaled problem."""
+    p = oc.problem("tumor-anti-angiogenesis")
+    ip = oc.solve(p, "trapezoidal", nodes=200, solver_options={"tol": 1e-12})
+    sq = oc.solve(p, "trapezoidal", nodes=200, solver="sqp", solver_options={"max_iter": 80})
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.stats["objective_scale"] == pytest.approx(1e-4, rel=1e-9)
+    assert abs(sq.objective - ip.objective) <= 1e-8 * abs(ip.objective)
+    assert sq.kkt_residuals().max <= 1e-5
+
+
 def test_restoration_accepts_full_steps_against_recent_violations():
     """The brachistochrone with LGL, 40 x 5: its guess (``v = 0``) makes the first QP infeasible,
     and the restoration's full steps, which the constraints' curvature makes increase the
@@ -920,10 +950,16 @@ def test_qp_pattern_holds_the_active_path_rows_of_the_convexification():
     QP's fixed pattern held only the equalities' ``J'J``, and Hermite-Simpson at 40 nodes raised
     "matrix has entries outside the fixed sparsity pattern" from OSQP's setup in the second-order
     correction.  Now it converges to a KKT point (the problem has several local minima: IPOPT's
-    at this mesh is 2722.70, the SQP's 2663.81; both above the 2030.856 of fine meshes)."""
+    at this mesh is 2722.70, the SQP's 2723.24; both above the 2030.856 of fine meshes).  The
+    objective's gradient at the guess is ~900, so the SQP solves it scaled to gradient 1
+    (``max_gradient``): ``tol`` holds for the scaled problem, and as stated the residuals are
+    within ``tol / scale`` (measured 5e-7, as IPOPT's 5.1e-7 here)."""
     sol = oc.solve(oc.problem("alp-rider"), "hermite-simpson", nodes=40, solver="sqp")
     assert sol.status == oc.Status.OPTIMAL, sol.message
-    assert sol.kkt_residuals().max < 1e-8
+    scale = sol.stats["objective_scale"]
+    assert scale < 1e-2
+    assert sol.stats["kkt"]["max"] < 1e-8
+    assert sol.kkt_residuals().max < min(1e-8 / scale, 1e-5)
     assert sol.objective > 2030.0
 
 

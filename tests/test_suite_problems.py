@@ -20,7 +20,8 @@ The tolerances follow the solution's smoothness, not what happens to pass:
   *below* the optimum (``verify()`` flags it); the free-flying robot's bang-bang thrusts on a
   12 s horizon 1e-2, h / 10 again (measured 1.3e-3 and 9e-6); the robot arm's three bang-bang
   controls 1e-3 (measured 3.0e-5 and 1.7e-6); Lotka-Volterra fishing's singular arc 1e-3 (measured
-  4.2e-4 and 2.3e-5);
+  4.2e-4 and 2.3e-5); the tumour's bang-singular-bang dose 1e-3 (measured 6.1e-6 and 3.7e-5,
+  LGR below the optimum);
 * shared capacity (the kink of the controls at t = 22/15 is between nodes): 1e-6 (measured
   discretisation errors 2.4e-7 and 4.5e-7 with IPOPT ``tol = 1e-12``).  With IPOPT's defaults
   the loose ``(0, 1000)`` control bounds leave the capacity constraint 2.5e-5 slack at exit
@@ -55,6 +56,7 @@ TOLERANCE = {
     **{("free-flying-robot", scheme): 1e-2 for scheme in MESHES},
     **{("robot-arm", scheme): FIRST_ORDER for scheme in MESHES},
     **{("lotka-volterra-fishing", scheme): FIRST_ORDER for scheme in MESHES},
+    **{("tumor-anti-angiogenesis", scheme): FIRST_ORDER for scheme in MESHES},
 }
 
 def _cases():

@@ -1,12 +1,13 @@
 """Published application problems of the optimal control literature, with reference optima.
 
-Six problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
+Seven problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
 transcriptions and NLP solvers, each exercising what the textbook problems of :mod:`.suite` do
 not: four controls under two path inequalities (free-flying robot), a bang-singular-bang
 control of a stiff reaction (catalyst mixing), a singular arc under free final time with
 exponential drag (Goddard rocket), six states of very different sizes with a free final
-time (Space Shuttle re-entry), three coupled bang-bang controls (robot arm), and a bang arc
-into a singular one over a fixed horizon (Lotka-Volterra fishing).  :data:`APPLICATIONS` gives their reference optima and sources;
+time (Space Shuttle re-entry), three coupled bang-bang controls (robot arm), a bang arc
+into a singular one over a fixed horizon (Lotka-Volterra fishing), and a bang-singular-bang dose
+on states of ~1e4 (tumour anti-angiogenesis).  :data:`APPLICATIONS` gives their reference optima and sources;
 they are merged into :data:`~octrans_textbook.suite.SUITE`.  The Alp rider (Betts), whose fixed
 meshes end in local minima, is here too but listed with the refinement cases
 (:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so is the hang glider, whose coarse
@@ -291,6 +292,37 @@ def lotka_volterra_fishing() -> oc.Problem:
     return p
 
 
+@with_optimum("tumor-anti-angiogenesis")
+def tumor_anti_angiogenesis() -> oc.Problem:
+    r"""Anti-angiogenic therapy of a tumour (Ledzewicz & Schättler, *J. Theor. Biol.* 252 (2008);
+    the Hahnfeldt et al. 1999 model; GPOPS-II's tumorAntiAngiogenesis example): the tumour volume
+    ``p`` and the vasculature's carrying capacity ``q`` under an inhibitor dose ``u`` of total
+    ``A``, the tumour made as small as possible at a free final time::
+
+        min  p(t_f),   t_f free
+        p' = -xi p ln(p / q),   q' = q (b - mu - d p^(2/3) - G u),   y' = u,
+        0 <= u <= a,   0 <= y <= A,   p(0) = p_bar / 2,   q(0) = q_bar / 4,   y(0) = 0
+
+    with ``xi = 0.084``, ``b = 5.85``, ``d = 0.00873``, ``G = 0.15``, ``mu = 0.02``, ``a = 75``,
+    ``A = 15`` and ``p_bar = q_bar = ((b - mu) / d)^(3/2)``.  The dose is bang-singular-bang, and
+    the states are ~1e4 where the dose is ~10: an objective gradient of 1e4 at the guess.
+    """
+    p = oc.Problem("tumor-anti-angiogenesis")
+    p.description = "Tumour anti-angiogenesis: bang-singular-bang dose, states ~1e4, free final time"
+    xi, b, d, G, mu, dose_max, total = 0.084, 5.85, 0.00873, 0.15, 0.02, 75.0, 15.0
+    p_bar = q_bar = ((b - mu) / d) ** 1.5
+    volume = p.state("p", initial=p_bar / 2.0, bounds=(0.01, p_bar), scale=1e4)
+    capacity = p.state("q", initial=q_bar / 4.0, bounds=(0.01, q_bar), scale=1e4)
+    given = p.state("y", initial=0.0, bounds=(0.0, total))
+    dose = p.control("u", bounds=(0.0, dose_max), guess=dose_max / 2.0)
+    p.final_time(guess=1.0, bounds=(0.01, 5.0))
+    p.dynamics({volume: -xi * volume * np.log(volume / capacity),
+                capacity: capacity * (b - (mu + d * volume ** (2.0 / 3.0) + G * dose)),
+                given: dose})
+    p.minimize(p.final(volume))
+    return p
+
+
 #: registered name -> reference optimum and its source, as in :data:`~octrans_textbook.suite.SUITE`
 APPLICATIONS: dict[str, dict] = {
     "free-flying-robot": {
@@ -358,5 +390,16 @@ APPLICATIONS: dict[str, dict] = {
                   "points: 1.3440811886) agreeing to 2e-10",
         "digits": 9,
         "kind": "singular-arc",
+    },
+    "tumor-anti-angiogenesis": {
+        "factory": "octrans_textbook.applications:tumor_anti_angiogenesis",
+        "reference": 7571.670024,
+        "published": 7571.6712,
+        "source": "GPOPS-II's tumorAntiAngiogenesis example (Patterson & Rao 2014): 7571.6712 at mesh "
+                  "tolerance 1e-6; 10 digits by mesh refinement to 1e-9 with IPOPT at tol 1e-12, LGR "
+                  "(16574 points: 7571.6700242) and LGL (17139 points: 7571.6700242) agreeing to 2e-10 "
+                  "(Hermite-Simpson, 4540 nodes: 7571.6700286, its estimate stalled at the singular arc)",
+        "digits": 10,
+        "kind": "singular-arc-badly-scaled",
     },
 }

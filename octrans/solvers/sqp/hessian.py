@@ -47,13 +47,18 @@ class ExactHessian:
         H = self.ev.symmetric(H)
         return H, max(float(abs(H).max()) if H.nnz else 0.0, 1.0)
 
-    def convexified(self, H, it: Iterate) -> tuple[sp.csc_matrix, Modification]:
+    def convexified(self, H, it: Iterate, active: tuple[np.ndarray, np.ndarray] | None = None
+                    ) -> tuple[sp.csc_matrix, Modification]:
         """``H`` made positive definite, the augmented-Lagrangian rows being the equalities and
         the inequality rows and variable bounds active at the current multipliers (constant on
-        the QP's face; the free-flying robot's thrust sums ``u1 + u2 <= 1`` are such rows)."""
+        the QP's face; the free-flying robot's thrust sums ``u1 + u2 <= 1`` are such rows), or
+        the ``active = (bounds, rows)`` given."""
         ev = self.ev
-        act = np.flatnonzero((it.lam_x != 0) & at_bounds(it.z, ev.lbz, ev.ubz, ACTIVE_GAP))
-        act_rows = np.flatnonzero(~ev.eq & (it.lam_g != 0) & at_bounds(it.g, ev.lbg, ev.ubg, ACTIVE_GAP))
+        if active is None:
+            act = np.flatnonzero((it.lam_x != 0) & at_bounds(it.z, ev.lbz, ev.ubz, ACTIVE_GAP))
+            act_rows = np.flatnonzero(~ev.eq & (it.lam_g != 0) & at_bounds(it.g, ev.lbg, ev.ubg, ACTIVE_GAP))
+        else:
+            act, act_rows = active
         rows = [it.J[np.flatnonzero(ev.eq)]] if ev.eq.any() else []
         if act_rows.size:
             rows.append(it.J[act_rows])

@@ -26,8 +26,11 @@ def csc_pattern(sparsity) -> sp.csc_matrix:
 class Evaluator:
     """The NLP's functions with their time and count, and its bounds as arrays."""
 
-    def __init__(self, nlp: NLP):
+    def __init__(self, nlp: NLP, objective_scale: float = 1.0):
+        """``objective_scale``: the factor on the objective (and so on the multipliers) of the
+        problem the SQP solves (:func:`.run.objective_scale`)."""
         self.nlp, fn = nlp, nlp.functions
+        self.sigma = objective_scale
         self.functions = fn
         self.fg, self.grad_f, self.jac_g, self.hess_lag = (
             NumericFunction(f) for f in (fn.fg, fn.grad_f, fn.jac_g, fn.hess_lag))
@@ -61,7 +64,7 @@ class Evaluator:
         self.count += 1
         try:
             f, g = self.fg(z)
-            f, g = float(self.fg.dense(0, f)[0]), self.fg.dense(1, g)
+            f, g = self.sigma * float(self.fg.dense(0, f)[0]), self.fg.dense(1, g)
         except RuntimeError:
             f, g = math.nan, np.full(self.m, math.nan)
         self.time += time.perf_counter() - t
@@ -69,7 +72,7 @@ class Evaluator:
 
     def derivatives(self, z) -> tuple[np.ndarray, sp.csc_matrix]:
         t = time.perf_counter()
-        grad = self.grad_f.dense(1, self.grad_f(z)[1])
+        grad = self.sigma * self.grad_f.dense(1, self.grad_f(z)[1])
         jac = self.jac_g.csc(1, self.jac_g(z)[1])
         self.time += time.perf_counter() - t
         return grad, jac
@@ -77,7 +80,7 @@ class Evaluator:
     def hessian(self, z, lam_g, objective: float = 1.0) -> sp.csc_matrix:
         """The upper triangle of the Lagrangian's Hessian (the objective weighted by ``objective``)."""
         t = time.perf_counter()
-        H = self.hess_lag.csc(0, self.hess_lag(z, objective, lam_g)[0])
+        H = self.hess_lag.csc(0, self.hess_lag(z, self.sigma * objective, lam_g)[0])
         self.time += time.perf_counter() - t
         return H
 
@@ -87,6 +90,13 @@ class Evaluator:
 
     def kkt(self, z, g, grad, J, lam_g, lam_x) -> KKTResiduals:
         return kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
+
+    def unscaled_kkt(self, it: Iterate) -> KKTResiduals:
+        """The KKT residuals of ``it`` for the objective as stated (not scaled by ``sigma``)."""
+        if self.sigma == 1.0:
+            return it.kkt
+        s = self.sigma
+        return self.kkt(it.z, it.g, it.grad / s, it.J, it.lam_g / s, it.lam_x / s)
 
     def iterate(self, z, f, g, lam_g, lam_x) -> Iterate:
         """The iterate at an evaluated point: its derivatives and KKT residuals added."""

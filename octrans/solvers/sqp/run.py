@@ -52,17 +52,30 @@ MESSAGES = {
 }
 
 
+def objective_scale(nlp: NLP, max_gradient: float) -> float:
+    """The factor on the objective that brings its gradient at the guess down to at most
+    ``max_gradient`` (IPOPT's gradient-based scaling, Wächter & Biegler 2006, Sec. 3.8;
+    ``nlp_scaling_max_gradient``); 1 where the gradient is smaller or not finite."""
+    z0 = np.clip(np.asarray(nlp.z0, float), nlp.lbz, nlp.ubz)
+    try:
+        grad = np.asarray(nlp.functions.grad_f(z0)[1], float).ravel()
+    except RuntimeError:
+        return 1.0
+    gmax = float(np.max(np.abs(grad), initial=0.0))
+    return max_gradient / gmax if math.isfinite(gmax) and gmax > max_gradient else 1.0
+
+
 class SQPRun:
     """One SQP solve of ``nlp`` with settings ``s`` (see :mod:`octrans.solvers.sqp`)."""
 
     def __init__(self, nlp: NLP, s: SQPSettings):
         self.nlp, self.s = nlp, s
-        self.ev = Evaluator(nlp)
+        self.ev = Evaluator(nlp, objective_scale(nlp, s.max_gradient))
         self.stats: Counter = Counter()
         self.hessian = hessian_model(self.ev, s.hessian)
         self.steps = StepComputer(self.ev, s, self.hessian, self.stats)
         self.trust = TrustBox(s.initial_radius)
-        self.termination = Termination(s)
+        self.termination = Termination(s, self.ev)
         self.log = IterationLog(s.verbose)
         # a warm start (multipliers given) starts on the previous active set, not in the interior
         self.interior = s.interior_start and nlp.lam_g0 is None
@@ -76,7 +89,7 @@ class SQPRun:
             return self.result(it, "nan_at_guess", 0, t_start, extra=self.nan_advice(it))
         search = self.globalisation(it)
         status, k = "max_iterations", 0
-        self.log.header()
+        self.log.header(self.ev.sigma)
         for k in range(self.s.max_iter + 1):
             done = self.termination.check(it, k, self.barrier.on or self.dropped_at == k - 1)
             if done is not None:
@@ -142,8 +155,8 @@ class SQPRun:
         z = np.clip(np.asarray(nlp.z0, float), ev.lbz, ev.ubz)
         if self.barrier.on:
             z = self.barrier.enter(z)
-        lam_g = np.zeros(ev.m) if nlp.lam_g0 is None else np.asarray(nlp.lam_g0, float).copy()
-        lam_x = np.zeros(ev.n) if nlp.lam_x0 is None else np.asarray(nlp.lam_x0, float).copy()
+        lam_g = np.zeros(ev.m) if nlp.lam_g0 is None else ev.sigma * np.asarray(nlp.lam_g0, float)
+        lam_x = np.zeros(ev.n) if nlp.lam_x0 is None else ev.sigma * np.asarray(nlp.lam_x0, float)
         f, g = ev.values(z)
         if not (math.isfinite(f) and np.all(np.isfinite(g))):
             return Iterate(z, f, g, np.zeros(ev.n), None, lam_g, lam_x, None)
@@ -186,12 +199,15 @@ class SQPRun:
             "hessian_modification_time": self.steps.hessian_time,
             "solver_internal_time": max(wall - self.ev.time, 0.0),
             "history": self.log.history,
-            "kkt": it.kkt.as_dict() if it.kkt is not None else None,
+            "kkt": it.kkt.as_dict() if it.kkt is not None else None,  # of the scaled problem
             "native_status": code,
             "preset": self.s.preset,
+            "objective_scale": self.ev.sigma,
         })
-        return NLPResult(z=np.asarray(it.z, float), f=float(it.f), g=np.asarray(it.g, float),
-                         lam_g=np.asarray(it.lam_g, float), lam_x=np.asarray(it.lam_x, float), status=status,
+        sigma = self.ev.sigma  # the problem as stated: objective and multipliers unscaled
+        return NLPResult(z=np.asarray(it.z, float), f=float(it.f) / sigma, g=np.asarray(it.g, float),
+                         lam_g=np.asarray(it.lam_g, float) / sigma, lam_x=np.asarray(it.lam_x, float) / sigma,
+                         status=status,
                          message=f"SQP: {MESSAGES[code]}{extra}; {ADVICE[status]}", iterations=int(iterations),
                          native_status=code, stats=stats)
 
@@ -203,4 +219,4 @@ COUNTERS = ("qp_iterations", "warm_active_set_attempts", "warm_active_set_succes
             "polish_attempts", "backtracks",
             "second_order_corrections", "elastic_iterations", "hessian_modifications", "evaluations", "face_steps",
             "face_step_failures", "face_rejections", "face_start_rejections", "primal_face_steps",
-            "primal_face_step_failures")
+            "primal_face_step_failures", "resettled_qps")

@@ -39,6 +39,12 @@ class SQPSettings:
     #: KKT tolerance of ``optimal_inaccurate`` when the iteration stalls
     acceptable_tol: float = 1e-5
     max_iter: int = 300
+    #: the objective is scaled so that its gradient at the guess is at most this (IPOPT's
+    #: ``nlp_scaling_max_gradient``, whose default is 100); ``tol`` applies to the scaled
+    #: problem, as in IPOPT.  The SQP's absolute constants (the proximal weight's start, the
+    #: floor of |H| at 1) were tuned on gradients ~1: with 100 the tumour problem (gradient 1e4)
+    #: failed on all six schemes, with 1 three reach ``optimal`` (docs/solvers.md, session 16)
+    max_gradient: float = 1.0
     time_limit: float = math.inf
     #: "exact" (convexified), "bfgs" (dense damped) or "partitioned-bfgs" (Griewank & Toint 1982)
     hessian: str = "exact"
@@ -75,7 +81,7 @@ class SQPSettings:
         _check_choice("hessian", self.hessian, HESSIANS)
         _check_choice("line_search", self.line_search, LINE_SEARCHES)
         _check_choice("qp_solver", self.qp_solver, QP_SOLVERS)
-        for key in ("tol", "acceptable_tol", "barrier_init", "time_limit"):
+        for key in ("tol", "acceptable_tol", "barrier_init", "time_limit", "max_gradient"):
             _check_positive(key, getattr(self, key))
         for key in ("max_iter", "qp_max_iter"):
             value = getattr(self, key)

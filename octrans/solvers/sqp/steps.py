@@ -30,6 +30,8 @@ Y_BIG = 1e6
 LARGE_SHIFT, KKT_TRIES = 1e-2, 12
 #: a row or bound active at the QP's solution within this relative gap (its rho term is exact)
 STILL_ACTIVE = 1e-12
+#: re-solves of a convexified QP whose solution left augmented-Lagrangian rows
+RESETTLE = 2
 #: restoration phases per solve
 MAX_RESTORATIONS = 3
 #: a QP that fails in a small trust box is left to elastic mode (the box may be what makes it
@@ -187,7 +189,7 @@ class StepComputer:
         solution) solves the exact QP on it."""
         y0 = np.concatenate([it.lam_g, it.lam_x])
         face_first = self.face_steps and self.s.polish
-        qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=not face_first)
+        qp, P, mod = self.settled_convex_qp(it, data, P, mod, y0, barrier, trust, polish=not face_first)
         if not face_first and qp.ok and mod.method == "shift" and mod.shift > LARGE_SHIFT * data.h_scale \
                 and self.hessian.is_exact and self.s.polish:
             # the shift that makes H + rho J'J positive definite damps the step; the KKT system of
@@ -239,18 +241,46 @@ class StepComputer:
             self.undo_rho(res, mod, it.J, data)
         return res
 
+    def settled_convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool):
+        """:meth:`convex_qp` and its ``(result, P, modification)``, solved again (up to
+        RESETTLE times) without the augmented-Lagrangian rows the solution left: their term
+        ``rho J_i'J_i`` damps the step off them and is no multiplier's, so it stays in the next
+        iterate's stationarity.  (The tumour problem, trapezoidal 200 nodes: 45 of 366 bounds
+        left with rho = 3e4 put 6.9e-6 there, every other iteration, for 150 iterations.)"""
+        qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish)
+        for _ in range(RESETTLE):
+            if not (qp.ok and mod.rho and data.H is not None):
+                break
+            bounds, rows = self.still_active(qp, mod, it.J, data)
+            if bounds.size == mod.active_bounds.size and rows.size == mod.active_rows.size:
+                break
+            try:
+                P, mod = self.hessian.convexified(data.H, it, active=(bounds, rows))
+            except HessianFailed:
+                break
+            self.stats["resettled_qps"] += 1
+            qp = self.convex_qp(it, data, P, mod, np.asarray(qp.y), barrier, trust, polish)
+        return qp, P, mod
+
+    def still_active(self, res: QPResult, mod: Modification, J, data: QPData) -> tuple[np.ndarray, np.ndarray]:
+        """The augmented-Lagrangian bounds and inequality rows still active at the QP's solution."""
+        m, act, rows = self.ev.m, mod.active_bounds, mod.active_rows
+        if rows.size:
+            Jd = J[rows] @ res.x
+            rows = rows[at_bounds(Jd, data.l[:m][rows], data.u[:m][rows], STILL_ACTIVE)]
+        if act.size:
+            act = act[at_bounds(res.x[act], data.lz[act], data.uz[act], STILL_ACTIVE)]
+        return act, rows
+
     def undo_rho(self, res: QPResult, mod: Modification, J, data: QPData):
-        """Multipliers of the unmodified QP from those of ``P + rho J_E'J_E`` (see :mod:`..convexify`)."""
-        m, eq, act, rows = self.ev.m, self.ev.eq, mod.active_bounds, mod.active_rows
+        """Multipliers of the unmodified QP from those of ``P + rho J_E'J_E`` (see :mod:`..convexify`):
+        the rows' and bounds' terms are exact only where they stayed active."""
+        m, eq = self.ev.m, self.ev.eq
         Jd = J @ res.x
         res.y[:m][eq] += mod.rho * Jd[eq]
-        # the rows' and bounds' terms are exact only where they stayed active
-        if rows.size:
-            still = rows[at_bounds(Jd[rows], data.l[:m][rows], data.u[:m][rows], STILL_ACTIVE)]
-            res.y[still] += mod.rho * Jd[still]
-        if act.size:
-            still = act[at_bounds(res.x[act], data.lz[act], data.uz[act], STILL_ACTIVE)]
-            res.y[m + still] += mod.rho * res.x[still]
+        bounds, rows = self.still_active(res, mod, J, data)
+        res.y[rows] += mod.rho * Jd[rows]
+        res.y[m + bounds] += mod.rho * res.x[bounds]
 
     @staticmethod
     def ymax(res: QPResult) -> float:

@@ -1,7 +1,7 @@
 """When the SQP stops, and at which of the points it met."""
 from __future__ import annotations
 
-from .iterate import Iterate
+from .iterate import Evaluator, Iterate
 from .settings import SQPSettings
 
 #: after converging with the barrier on: up to this many plain SQP steps on the true bounds
@@ -16,10 +16,16 @@ IMPROVED = 0.1
 
 class Termination:
     """The convergence test on the scaled KKT residuals, with the converged point kept while a
-    few more steps may improve it, and the best acceptable point kept for an early stop."""
+    few more steps may improve it, and the best acceptable point kept for an early stop.
 
-    def __init__(self, s: SQPSettings):
+    With the objective scaled (:func:`.run.objective_scale`) the test is IPOPT's: ``tol`` on the
+    scaled problem, and the residuals of the problem as stated below ``acceptable_tol`` (IPOPT
+    checks the unscaled problem against ``dual_inf_tol``, ``constr_viol_tol`` and
+    ``compl_inf_tol``: Wächter & Biegler 2006, Sec. 3.8)."""
+
+    def __init__(self, s: SQPSettings, ev: Evaluator):
         self.tol, self.acceptable_tol = s.tol, s.acceptable_tol
+        self.ev = ev
         self.converged: Iterate | None = None  # the first point below tol, while extra steps run
         self.deadline = 0
         self.acceptable: Iterate | None = None
@@ -33,7 +39,7 @@ class Termination:
             return self.converged if kkt >= self.converged.kkt.max else it
         if kkt <= self.acceptable_tol:
             self.acceptable = it
-        if kkt <= self.tol and self.converged is None:
+        if kkt <= self.tol and self.converged is None and self.ev.unscaled_kkt(it).max <= self.acceptable_tol:
             if not (barrier_recent or (kkt > JUST * self.tol and k > 0)):
                 return it
             self.converged = it
