@@ -248,7 +248,7 @@ class StepComputer:
         iterate's stationarity.  (The tumour problem, trapezoidal 200 nodes: 45 of 366 bounds
         left with rho = 3e4 put 6.9e-6 there, every other iteration, for 150 iterations.)"""
         qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish)
-        for _ in range(RESETTLE):
+        for _ in range(RESETTLE if polish else 0):  # (unpolished, OSQP only proposes an active set)
             if not (qp.ok and mod.rho and data.H is not None):
                 break
             bounds, rows = self.still_active(qp, mod, it.J, data)
