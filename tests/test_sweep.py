@@ -172,6 +172,24 @@ def test_local_processes_match_this_process(tmp_path):
 
 
 # ----------------------------------------------------------------------------- killed runs
+def test_the_temporaries_of_a_killed_writer_are_removed_and_a_live_ones_kept(tmp_path):
+    """A run killed between writing a file and renaming it leaves ``.<name>.<pid>.<random>.tmp``
+    (CI caught ``.results.csv.*.tmp`` after a resumed run); the next store over the folder
+    deletes those whose process is gone and keeps those of a live one."""
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    store = ResultStore(tmp_path / "sweep")
+    stale = [tmp_path / "sweep" / f".results.csv.{dead.pid}.abc123.tmp",
+             store.cells_dir / f".k1.json.{dead.pid}.x_y.tmp",
+             tmp_path / "sweep" / ".results.md.old_name.tmp"]  # no pid: an older octrans's name
+    live = [tmp_path / "sweep" / f".results.csv.{os.getpid()}.q9.tmp",
+            tmp_path / "sweep" / f".results.csv.{os.getppid()}.q8.tmp"]
+    for path in stale + live:
+        path.write_text("partial")
+    assert sorted(store.remove_stale_temporaries()) == sorted(stale)
+    assert all(p.exists() for p in live) and not any(p.exists() for p in stale)
+
+
 def test_a_killed_run_loses_nothing_and_resumes(tmp_path):
     """Kill the CLI after its first rows: every written row is whole, and a re-run finishes the rest."""
     out = tmp_path / "sweep"

@@ -73,6 +73,7 @@ def sweep(problem: str, axes: Mapping[str, Sequence] | None = None, *, fixed: Ma
         raise SweepError(f"chain={chain!r} is not an axis of the sweep; its axes: {', '.join(grid.axes) or '(none)'}")
     run_on = backend(jobs=jobs, dask=dask, scheduler=scheduler)
     store = ResultStore(out)
+    store.remove_stale_temporaries()
     if restart:
         store.clear()
     try:

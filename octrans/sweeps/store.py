@@ -8,8 +8,10 @@ Layout of ``out/``::
     results.md             the same as a Markdown table, at the end
 
 Every file is written to a temporary name in the same folder and then renamed over the
-final one (``os.replace``, atomic on POSIX), so a killed process leaves whole files only.  A
-cell whose ``cells/<key>.json`` exists is done: a second run into the same folder skips it.
+final one (``os.replace``, atomic on POSIX), so a killed process leaves whole files only, and
+perhaps a temporary ``.<name>.<pid>.<random>.tmp`` that the next run into the folder deletes
+(:meth:`ResultStore.remove_stale_temporaries`).  A cell whose ``cells/<key>.json`` exists is
+done: a second run into the same folder skips it.
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "verify_error",
 
 def _atomic_write(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -48,6 +50,23 @@ def _atomic_write(path: Path, data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _writer_alive(tmp: Path) -> bool:
+    """Whether the process that named the temporary ``tmp`` (``.<name>.<pid>.<random>.tmp``) runs."""
+    parts = tmp.name[:-len(".tmp")].split(".")
+    if len(parts) < 3 or not parts[-2].isdigit():
+        return False  # not a name of ours with a pid: no writer to wait for
+    pid = int(parts[-2])
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's process
+    return True
 
 
 def _json_value(value: Any) -> Any:
@@ -77,6 +96,15 @@ class ResultStore:
         for folder in (self.cells_dir, self.solutions_dir):
             for path in folder.glob("*"):
                 path.unlink()
+
+    def remove_stale_temporaries(self) -> list[Path]:
+        """Delete the temporaries of writers that are gone (a run killed between writing a file
+        and renaming it); those of a live process are left.  The paths deleted."""
+        stale = [tmp for folder in (self.folder, self.cells_dir, self.solutions_dir)
+                 for tmp in folder.glob(".*.tmp") if not _writer_alive(tmp)]
+        for tmp in stale:
+            tmp.unlink(missing_ok=True)
+        return stale
 
     def done(self) -> set[str]:
         """Keys of the cells finished in this folder (by this run or an earlier one)."""
