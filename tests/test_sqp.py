@@ -879,6 +879,9 @@ def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
     assert sq.stats["objective_scale"] == pytest.approx(1e-4, rel=1e-9)
     assert abs(sq.objective - ip.objective) <= 1e-8 * abs(ip.objective)
     assert sq.kkt_residuals().max <= 1e-5
+    # the multipliers come back as stated and are scaled again for a warm start: it converges at once
+    warm = oc.solve(p, "trapezoidal", nodes=200, solver="sqp", guess=sq)
+    assert warm.status == oc.Status.OPTIMAL and warm.stats["iterations"] <= 1
 
 
 def test_restoration_accepts_full_steps_against_recent_violations():
