@@ -30,7 +30,9 @@ Y_BIG = 1e6
 LARGE_SHIFT, KKT_TRIES = 1e-2, 12
 #: a row or bound active at the QP's solution within this relative gap (its rho term is exact)
 STILL_ACTIVE = 1e-12
-#: re-solves of a convexified QP whose solution left augmented-Lagrangian rows
+#: re-solves of a convexified QP whose solution left augmented-Lagrangian rows.  Measured: with 1
+#: the tumour problem (trapezoidal 200 nodes) reached 300 iterations, the first re-solve leaving
+#: other bounds, with 2 it converges in 40; orbit raising with LGR took 30 with 1, 39 with 2
 RESETTLE = 2
 #: restoration phases per solve
 MAX_RESTORATIONS = 3
@@ -251,7 +253,7 @@ class StepComputer:
         for _ in range(RESETTLE if polish else 0):  # (unpolished, OSQP only proposes an active set)
             if not (qp.ok and mod.rho and data.H is not None):
                 break
-            bounds, rows = self.still_active(qp, mod, it.J, data)
+            bounds, rows = self.still_active(qp, mod, it.J @ qp.x, data)
             if bounds.size == mod.active_bounds.size and rows.size == mod.active_rows.size:
                 break
             try:
@@ -259,15 +261,16 @@ class StepComputer:
             except HessianFailed:
                 break
             self.stats["resettled_qps"] += 1
-            qp = self.convex_qp(it, data, P, mod, np.asarray(qp.y), barrier, trust, polish)
+            qp = self.convex_qp(it, data, P, mod, qp.y, barrier, trust, polish)
         return qp, P, mod
 
-    def still_active(self, res: QPResult, mod: Modification, J, data: QPData) -> tuple[np.ndarray, np.ndarray]:
-        """The augmented-Lagrangian bounds and inequality rows still active at the QP's solution."""
+    def still_active(self, res: QPResult, mod: Modification, Jd: np.ndarray, data: QPData
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """The augmented-Lagrangian bounds and inequality rows still active at the QP's solution
+        (``Jd`` the linearised constraints' change, ``J @ res.x``)."""
         m, act, rows = self.ev.m, mod.active_bounds, mod.active_rows
         if rows.size:
-            Jd = J[rows] @ res.x
-            rows = rows[at_bounds(Jd, data.l[:m][rows], data.u[:m][rows], STILL_ACTIVE)]
+            rows = rows[at_bounds(Jd[rows], data.l[:m][rows], data.u[:m][rows], STILL_ACTIVE)]
         if act.size:
             act = act[at_bounds(res.x[act], data.lz[act], data.uz[act], STILL_ACTIVE)]
         return act, rows
@@ -278,7 +281,7 @@ class StepComputer:
         m, eq = self.ev.m, self.ev.eq
         Jd = J @ res.x
         res.y[:m][eq] += mod.rho * Jd[eq]
-        bounds, rows = self.still_active(res, mod, J, data)
+        bounds, rows = self.still_active(res, mod, Jd, data)
         res.y[rows] += mod.rho * Jd[rows]
         res.y[m + bounds] += mod.rho * res.x[bounds]
 
