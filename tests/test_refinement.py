@@ -338,16 +338,18 @@ def test_complementarity_gap_predicts_the_barrier_loss():
 
 
 def test_refinement_tightens_the_solver_when_its_gap_is_large():
-    """Shared capacity, HS to 1e-6: the mesh that meets the estimate had a solver gap of 2.9e-7,
-    above a tenth of the tolerance, so it is solved again with a tighter IPOPT (measured: 2
-    iterations, gap 4.8e-8)."""
+    """Shared capacity, HS to 1e-6: a mesh whose estimate met the tolerance (or stalled near it)
+    had a solver gap above a tenth of the tolerance, so it is solved again with a tighter IPOPT
+    (measured: 63 nodes, 1 to 2 iterations, gap 2.9e-7 -> below 1e-7)."""
     from octrans.refinement.loop import GAP_SHARE
 
     sol = oc.solve(oc.problem("shared-capacity"), "hermite-simpson", tolerance=1e-6)
-    *_, before, last = sol.mesh_history
+    history = sol.mesh_history
     assert sol.status == oc.Status.OPTIMAL
-    assert last.tightened and not before.tightened and last.size == before.size
-    assert before.solver_gap > GAP_SHARE * 1e-6 >= last.solver_gap
+    k = next(i for i, r in enumerate(history) if r.tightened)
+    before, tightened = history[k - 1], history[k]
+    assert not before.tightened and tightened.size == before.size
+    assert before.solver_gap > GAP_SHARE * 1e-6 >= tightened.solver_gap
 
 
 def test_a_gap_left_open_by_the_mesh_limit_is_not_optimal():

@@ -264,16 +264,43 @@ def hamiltonian_derivatives(ocp) -> ca.Function:
 
 
 def _costate_interpolant(solution, ocp, P, dH) -> tuple[np.ndarray, np.ndarray]:
-    """Node times and the cubic Hermite data (values, slopes ``-H_x``) of the costates."""
+    """The cubic Hermite data (values, slopes) of the costates at the node times: the slopes
+    ``-H_x``, except at a node on a state constraint (:func:`on_state_constraint`), where
+    ``lambda' = -H_x - mu' c_x`` has a multiplier term the solution does not carry: there the
+    costates' central difference (Alp rider, trapezoidal 1765 nodes, on the arc: the estimate's
+    median 4.3e-3 with ``-H_x``, 8.6e-7 with the difference, 1.7e-7 with the interpolated
+    control)."""
     T = solution.t
     lam = np.vstack([solution.costates[n] for n in ocp.state_names])
     X = np.vstack([solution.states[n] for n in ocp.state_names])
     U = np.vstack([solution.controls[n] for n in ocp.control_names])
     phi = np.asarray(solution.dense.get("phi_q", np.zeros(ocp.nq)), dtype=float)
     n = T.size
-    Hx = np.asarray(dH.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], lam,
-                              np.repeat(phi[:, None], n, axis=1))[0])
-    return lam, -Hx
+    slopes = -np.asarray(dH.map(n)(X, U, np.repeat(P[:, None], n, axis=1), T[None, :], lam,
+                                   np.repeat(phi[:, None], n, axis=1))[0])
+    held = on_state_constraint(ocp, X, U, P, T)
+    first = np.unique(T, return_index=True)[1]                       # a repeated time (a jump) once
+    if np.any(held) and first.size > 2:
+        difference = np.gradient(lam[:, first], T[first], axis=1)
+        use = first[held[first]]
+        slopes[:, use] = difference[:, held[first]]
+    return lam, slopes
+
+
+def on_state_constraint(ocp, X, U, P, t) -> np.ndarray:
+    """``(len(t),)``: a path constraint that depends on the states is held at its bound there
+    (within :data:`ARC_HELD`, relative to ``1 + |bound|``).  There the optimality conditions carry
+    its multiplier (``lambda' = -H_x - mu' c_x``), which the solution does not."""
+    rows = np.flatnonzero(np.diff(ocp.c.sparsity_jac(0, 0).T.colind()))      # rows with a c_x entry
+    if not rows.size:
+        return np.zeros(t.size, dtype=bool)
+    C = path_values(ocp, X, U, P, t)[rows]
+    held = np.zeros(C.shape, dtype=bool)
+    for lo_hi in ocp.c_bounds:
+        bound = np.asarray(lo_hi, dtype=float)[rows, None]
+        b = np.where(np.isfinite(bound), bound, 0.0)
+        held |= np.isfinite(bound) & (np.abs(C - b) <= ARC_HELD * (1.0 + np.abs(b)))
+    return held.any(axis=0)
 
 
 def _costates_at(T, lam, slopes, edges, t) -> np.ndarray:
@@ -298,9 +325,12 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     Where ``H`` is strictly convex in the controls one Newton step ``u - H_uu^{-1} H_u`` from
     the interpolated control (exact when ``H`` is quadratic in ``u``), clipped to the control
     bounds; elsewhere (bang-bang and singular arcs, ``H`` linear in ``u``) the interpolated
-    control.  With them the estimate sees the error of the control's representation, which
-    the dynamics residual alone misses when the interpolants satisfy the dynamics exactly
-    (the linear-quadratic problem ``x' = u`` under every scheme).
+    control; and the interpolated control on a state constraint (:func:`on_state_constraint`),
+    whose multiplier ``H_u = 0`` would need (the Alp rider, HS 9839 nodes: the estimate's median
+    7.4e-6 with the stationary controls there, 5e-13 with the interpolated ones).  With them the
+    estimate sees the error of the control's representation, which the dynamics residual alone
+    misses when the interpolants satisfy the dynamics exactly (the linear-quadratic problem
+    ``x' = u`` under every scheme).
     """
     if not ocp.nu or not solution.costates or any(np.any(~np.isfinite(v)) for v in solution.costates.values()):
         return U
@@ -318,6 +348,7 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     scale = np.maximum(np.abs(Huu).max(axis=(1, 2)), 1e-300)
     eig_min = np.linalg.eigvalsh(0.5 * (Huu + Huu.transpose(0, 2, 1)))[:, 0]
     convex = eig_min > CONVEXITY * np.maximum(scale, np.abs(Hu).max(axis=0))
+    convex &= ~on_state_constraint(ocp, X, U, P, t)
     if np.any(convex):
         step = np.linalg.solve(Huu[convex], Hu[:, convex].T[:, :, None])[:, :, 0].T
         out[:, convex] = np.clip(U[:, convex] - step, ocp.u_bounds[0][:, None], ocp.u_bounds[1][:, None])
