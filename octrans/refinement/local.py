@@ -68,9 +68,10 @@ def refine_everywhere(mesh: HMesh, errors: np.ndarray, tolerance: float, order: 
 
 def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jumps: np.ndarray,
              grading: float = GRADING, protected: np.ndarray | None = None,
-             removal_margin: float = REMOVAL_MARGIN) -> HMesh:
-    """The next mesh: points added where ``errors > tolerance``, removed where merged intervals
-    would stay below ``removal_margin`` times it (never a node marked in ``protected``; 0: none
+             removal_margin: float = REMOVAL_MARGIN, refine_above: float | None = None) -> HMesh:
+    """The next mesh: points added where ``errors > refine_above`` (default: the tolerance; the
+    points an interval gets are for the tolerance), removed where merged intervals would stay
+    below ``removal_margin`` times the tolerance (never a node marked in ``protected``; 0: none
     removed), and a repeated node (a control jump) at each of the normalised times ``jumps``."""
     tau = mesh.tau
     q = interval_orders(mesh, errors, order)
@@ -78,7 +79,8 @@ def refine_h(mesh: HMesh, errors: np.ndarray, tolerance: float, order: int, jump
     if protected is not None:
         keep |= protected
     new = [tau[keep]]
-    for k in np.flatnonzero((errors > tolerance) & (np.diff(tau) > 0)):
+    above = tolerance if refine_above is None else refine_above
+    for k in np.flatnonzero((errors > above) & (np.diff(tau) > 0)):
         n_add = int(np.clip(np.ceil((errors[k] / (SAFETY * tolerance)) ** (1.0 / q[k])) - 1, 1, MAX_POINTS_ADDED))
         new.append(np.linspace(tau[k], tau[k + 1], n_add + 2)[1:-1])
     tau_new = place_jumps(graded(np.sort(np.concatenate(new)), grading), jumps)

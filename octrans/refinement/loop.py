@@ -75,6 +75,11 @@ CHATTER_GROWTH = 2.0
 #: 2.36 and x_f 1258.03 against 1248.03 on 4149 nodes with intervals of 1.85 s merged to 2.7 s;
 #: LGR 8.9e-5, then 0.43 on a mesh with 195 points fewer, and so on to its tenth mesh)
 REGRESSION = 10.0
+#: a mesh that would exceed ``max_nodes`` is built instead with this share of the nodes still
+#: allowed, refining only its worst intervals (:func:`within_budget`), so that later meshes have
+#: room too (Alp rider, trapezoidal to 1e-6: filling the budget at once, 7332 -> 19977 nodes,
+#: left no room for the next mesh, whose worst interval alone needed 69 more)
+BUDGET_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -117,10 +122,13 @@ class HStrategy:
         #: nodes go where merged intervals stay below this times the tolerance (0: none go)
         self.removal_margin = REMOVAL_MARGIN
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
+             refine_above: float | None = None):
+        """The next mesh's scheme; only intervals whose estimate exceeds ``refine_above`` (default:
+        the tolerance) are refined (:func:`within_budget`)."""
         protected = steep_nodes(solution, solution._ocp)          # one per node of self.mesh
         self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, normalised_times(switches, solution),
-                             self.grading, protected, self.removal_margin)
+                             self.grading, protected, self.removal_margin, refine_above)
         return self.scheme(switches, solution)
 
     @property
@@ -151,11 +159,12 @@ class GradedHStrategy(HStrategy):
         super().__init__(scheme)
         self.previous_max = np.inf
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
+             refine_above: float | None = None):
         stalled = estimate.max > STALL_RATIO * self.previous_max
         self.previous_max = estimate.max
-        if not stalled:
-            return super().next(solution, estimate, tolerance, switches)
+        if not stalled or refine_above is not None:          # within a budget: the worst intervals only
+            return super().next(solution, estimate, tolerance, switches, refine_above)
         self.mesh = refine_everywhere(self.mesh, estimate.values, tolerance, self.order,
                                       normalised_times(switches, solution))
         return self.scheme(switches, solution)
@@ -216,10 +225,12 @@ class PHStrategy:
         #: segments merge where merged they stay below this times the tolerance (0: none merge)
         self.merge_margin = MERGE_MARGIN
 
-    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch]):
+    def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
+             refine_above: float | None = None):
         decay = legendre_decay(solution, estimate.edges, self.mesh.degrees)
         self.mesh, self.pinned = refine_ph(self.mesh, estimate.values, decay, tolerance,
-                                           normalised_times(switches, solution), self.pinned, self.merge_margin)
+                                           normalised_times(switches, solution), self.pinned, self.merge_margin,
+                                           refine_above)
         return self.cls(degree=[int(d) for d in self.mesh.degrees], breaks=self.mesh.breaks)
 
     @property
@@ -301,6 +312,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     previous = np.inf                  # the last mesh's largest estimate
     restarted = False                  # this mesh's solve is from the initial guess, after a warm one failed
     before = None                      # the last mesh, while the coarsened mesh built from it is judged
+    at_budget = False                  # a mesh was built within max_nodes by refining its worst intervals only
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
@@ -340,9 +352,10 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             sol = solve_on(scheme, sol)
             continue
         kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior, continuous)
-        next_scheme = strategy.next(sol, est, tolerance, switches)
-        if (size := _mesh_size(next_scheme)) > max_nodes:
-            reason = f"the next mesh would have {size} points, more than max_nodes={max_nodes}"
+        strategy, next_scheme, at_budget, reason = _next_mesh(
+            strategy, kept.strategy, sol, est, tolerance, switches, _mesh_size(scheme), max_nodes,
+            may_budget=not at_budget or est.max <= STALL_RATIO * prior)
+        if reason:
             break
         scheme, before = next_scheme, (kept if strategy.coarsened else None)
         sol, restarted = _warm_or_restarted(solve_on, scheme, sol, guess)
@@ -430,6 +443,51 @@ def _tighter(tighten, sol, tolerance: float):
     if tighten is None or gap <= GAP_SHARE * tolerance:
         return None
     return tighten(0.5 * GAP_SHARE * tolerance / gap)
+
+
+def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
+               size: int, max_nodes: int, may_budget: bool):
+    """``(strategy, scheme, within_budget, why_not)`` of the next mesh: ``strategy``'s, or, if
+    that exceeds ``max_nodes`` and ``may_budget`` (no budgeted mesh yet, or the last one's
+    estimate fell by :data:`STALL_RATIO`), one refined from a copy of ``base`` (the strategy
+    before it built that) with :data:`BUDGET_SHARE` of the nodes still allowed; else
+    ``why_not`` says why there is none."""
+    scheme = strategy.next(solution, estimate, tolerance, switches)
+    if (wanted := _mesh_size(scheme)) <= max_nodes:
+        return strategy, scheme, False, ""
+    budget = size + int(np.ceil(BUDGET_SHARE * (max_nodes - size)))
+    budgeted = within_budget(base, solution, estimate, tolerance, switches, budget) if may_budget else None
+    if budgeted is None:
+        return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}"
+    return (*budgeted, True, "")
+
+
+def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
+                  max_nodes: int, steps: int = 12):
+    """``(strategy, scheme)`` of the next mesh refined only where the estimate exceeds the
+    smallest threshold (between the tolerance and the largest estimate, bisected in log scale)
+    whose mesh has at most ``max_nodes`` points, from copies of ``strategy``; None if refining
+    only the worst interval already exceeds it.  The nodes allowed go where the estimate is
+    largest, instead of the refinement stopping short of ``max_nodes`` (Alp rider, trapezoidal
+    to 1e-6: every interior interval above the tolerance, so the refinement stopped at 7332
+    nodes with its boundary layers 6 times coarser than the 20,000 allowed could make them)."""
+    def attempt(above):
+        trial = copy.deepcopy(strategy)
+        scheme = trial.next(solution, estimate, tolerance, switches, refine_above=above)
+        return trial, scheme
+
+    lo, hi = np.log(tolerance), np.log(estimate.max)
+    best = attempt(np.exp(hi) * (1 - 1e-12))
+    if _mesh_size(best[1]) > max_nodes:
+        return None
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        trial = attempt(np.exp(mid))
+        if _mesh_size(trial[1]) <= max_nodes:
+            best, hi = trial, mid
+        else:
+            lo = mid
+    return best
 
 
 def _mesh_size(scheme) -> int:

@@ -82,14 +82,16 @@ def _slowest_decay(a: np.ndarray) -> float:
 
 def refine_ph(mesh: PSMesh, errors: np.ndarray, decay: np.ndarray, tolerance: float,
               switches: np.ndarray, pinned: np.ndarray,
-              merge_margin: float = MERGE_MARGIN) -> tuple[PSMesh, np.ndarray]:
+              merge_margin: float = MERGE_MARGIN, refine_above: float | None = None) -> tuple[PSMesh, np.ndarray]:
     """The next mesh and its pinned (switch) breaks; ``pinned`` are the current mesh's.  Segments
-    merge where their merged error would stay below ``merge_margin`` times the tolerance (0:
-    none merge)."""
+    whose error exceeds ``refine_above`` (default: the tolerance) are refined for the tolerance;
+    segments merge where their merged error would stay below ``merge_margin`` times the
+    tolerance (0: none merge)."""
+    above = tolerance if refine_above is None else refine_above
     breaks, degrees = [mesh.breaks[0]], []
     for k in range(errors.size):
         a, b, N = mesh.breaks[k], mesh.breaks[k + 1], int(mesh.degrees[k])
-        if errors[k] <= tolerance:
+        if errors[k] <= above:
             breaks.append(b)
             degrees.append(N)
             continue
