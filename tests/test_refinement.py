@@ -106,6 +106,18 @@ def test_estimate_sees_the_quadrature_of_a_lagrange_term(scheme):
     assert sol.error_estimate.state_names[-1] == "integral 0"
 
 
+def test_a_refinement_held_by_max_nodes_spends_them_where_the_error_is():
+    """Hypersensitive, HS to 1e-8 with at most 300 nodes: the second mesh (278 nodes) wants 374,
+    so the meshes after it refine only their worst intervals within the nodes still allowed
+    (measured: 286 ... 292 nodes, five meshes more, the objective 4.9e1 -> 4e-8 relative off the
+    reference; before, the refinement stopped at 278 nodes, 49 times off)."""
+    sol = oc.solve(oc.problem("hypersensitive"), "hermite-simpson", tolerance=1e-8, max_nodes=300)
+    sizes = [r.size for r in sol.mesh_history]
+    assert max(sizes) <= 300 and len(sizes) > 3
+    assert sol.status == oc.Status.OPTIMAL_INACCURATE and "max_nodes=300" in sol.message
+    assert relative_error("hypersensitive", sol.objective) < 1e-6
+
+
 @pytest.mark.parametrize("scheme, most_nodes", [("hermite-simpson", 1000), ("lgr", 1000), ("trapezoidal", 10000)])
 def test_hypersensitive_to_1e6(scheme, most_nodes):
     """T = 10000 (reference from the infinite-horizon HJB equations; measured 8e-10, 1e-10 and

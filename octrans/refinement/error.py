@@ -325,12 +325,15 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     Where ``H`` is strictly convex in the controls one Newton step ``u - H_uu^{-1} H_u`` from
     the interpolated control (exact when ``H`` is quadratic in ``u``), clipped to the control
     bounds; elsewhere (bang-bang and singular arcs, ``H`` linear in ``u``) the interpolated
-    control; and the interpolated control on a state constraint (:func:`on_state_constraint`),
-    whose multiplier ``H_u = 0`` would need (the Alp rider, HS 9839 nodes: the estimate's median
-    7.4e-6 with the stationary controls there, 5e-13 with the interpolated ones).  With them the
-    estimate sees the error of the control's representation, which the dynamics residual alone
-    misses when the interpolants satisfy the dynamics exactly (the linear-quadratic problem
-    ``x' = u`` under every scheme).
+    control.  With them the estimate sees the error of the control's representation, which
+    the dynamics residual alone misses when the interpolants satisfy the dynamics exactly
+    (the linear-quadratic problem ``x' = u`` under every scheme), and a discrete solution that
+    drifts along a state constraint's arc (Bryson-Denham, HS 160 nodes: ``v`` near -5e-5 on the
+    arc, where it is 0; the estimate 1.5e-5 with them, 2.3e-6 with the interpolated controls
+    there, the true error 2.8e-5).  (Where the costates' node
+    values are off, they overstate: on the Alp rider's arc, HS 9839 nodes, the stationary control
+    is 5 % (smoothly) off the NLP's at the nodes, and the estimate's median is 7.4e-6 against
+    5e-13 with the interpolated control, while the objective is 1.2e-7 from Betts' value.)
     """
     if not ocp.nu or not solution.costates or any(np.any(~np.isfinite(v)) for v in solution.costates.values()):
         return U
@@ -348,7 +351,6 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     scale = np.maximum(np.abs(Huu).max(axis=(1, 2)), 1e-300)
     eig_min = np.linalg.eigvalsh(0.5 * (Huu + Huu.transpose(0, 2, 1)))[:, 0]
     convex = eig_min > CONVEXITY * np.maximum(scale, np.abs(Hu).max(axis=0))
-    convex &= ~on_state_constraint(ocp, X, U, P, t)
     if np.any(convex):
         step = np.linalg.solve(Huu[convex], Hu[:, convex].T[:, :, None])[:, :, 0].T
         out[:, convex] = np.clip(U[:, convex] - step, ocp.u_bounds[0][:, None], ocp.u_bounds[1][:, None])
