@@ -305,14 +305,14 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     strategy = (FREE_SWITCH_STRATEGIES if free_switches else STRATEGIES)[scheme.refinement](scheme)
     history: list[MeshRecord] = []
     t_start = time.perf_counter()
-    sol, last_good, reason, note = solve_on(scheme, guess), None, "", ""
+    # budget_base: the last mesh, while the mesh built from it within max_nodes is judged
+    sol, last_good, reason, note, budget_base = solve_on(scheme, guess), None, "", "", None
     gap_open = False                   # the estimate met, the solver's gap not
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
     first = None                       # the mesh's first solve, while a tighter solver redoes it
     previous = np.inf                  # the last mesh's largest estimate
     restarted = False                  # this mesh's solve is from the initial guess, after a warm one failed
     before = None                      # the last mesh, while the coarsened mesh built from it is judged
-    at_budget = False                  # a mesh was built within max_nodes by refining its worst intervals only
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
@@ -352,12 +352,13 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
             sol = solve_on(scheme, sol)
             continue
         kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior, continuous)
-        strategy, next_scheme, at_budget, reason = _next_mesh(
+        strategy, next_scheme, budgeted, reason = _next_mesh(
             strategy, kept.strategy, sol, est, tolerance, switches, _mesh_size(scheme), max_nodes,
-            may_budget=not at_budget or est.max <= STALL_RATIO * prior)
+            may_budget=budget_base is None or est.max <= STALL_RATIO * prior)
         if reason:
+            last_good = _better_of(budget_base, sol, est, history)
             break
-        scheme, before = next_scheme, (kept if strategy.coarsened else None)
+        scheme, before, budget_base = next_scheme, (kept if strategy.coarsened else None), (kept if budgeted else None)
         sol, restarted = _warm_or_restarted(solve_on, scheme, sol, guess)
     return _finished(last_good, sol, history, t_start, gap_open, tolerance, reason, note)
 
@@ -460,6 +461,17 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     if budgeted is None:
         return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}"
     return (*budgeted, True, "")
+
+
+def _better_of(base, solution, estimate: ErrorEstimate, history: list[MeshRecord]):
+    """``solution``, or the mesh ``base`` it was built from within max_nodes if that had the
+    smaller largest estimate (then ``solution``'s record is marked discarded).  Measured on the
+    Alp rider, HS to 1e-6: 9839 nodes and 2.9e-3, then 14920 nodes within the budget and 1.6e-2,
+    its objective 1.2e-7 -> 9.3e-7 from Betts' value."""
+    if base is None or estimate.max <= base.estimate.max:
+        return solution
+    history[-1] = replace(history[-1], discarded=True)
+    return base.solution
 
 
 def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
