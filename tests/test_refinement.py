@@ -106,6 +106,30 @@ def test_estimate_sees_the_quadrature_of_a_lagrange_term(scheme):
     assert sol.error_estimate.state_names[-1] == "integral 0"
 
 
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson", "hermite-simpson-separated"])
+def test_the_estimate_on_a_first_order_state_constraint_arc(scheme):
+    """``x' = u``, ``x(0) = x(2) = 1``, min ``int (x^2 + u^2)/2`` with ``x >= 0.8``: on the arc
+    (0.7 ... 1.3 on 41 nodes) the exact solution is ``x = 0.8``, ``u = 0``, which the NLP
+    returns to IPOPT's offset (4e-8), while the costate obeys ``lambda' = -H_x - mu = 0`` with
+    the constraint's multiplier ``mu = x``.  With the slopes ``-H_x = -x`` the interpolated
+    costates bulged between the nodes and the estimate was 2.8e-5 ... 3.1e-5 on the arc; with
+    the costates' differences there, 1.1e-6 ... 5.7e-6 (measured)."""
+    p = oc.Problem("first-order-arc")
+    x = p.state("x", initial=1.0, final=1.0)
+    u = p.control("u")
+    p.final_time(2.0)
+    p.dynamics({x: u})
+    p.path(x, lower=0.8)
+    p.minimize(p.integral(0.5 * (x**2 + u**2)))
+    sol = oc.solve(p, scheme, nodes=41)
+    held = sol.t[np.abs(sol.states["x"] - 0.8) < 1e-6]
+    assert sol.status == oc.Status.OPTIMAL and held.min() < 0.75 and held.max() > 1.25
+    edges = sol.error_estimate.edges
+    inner = (edges[:-1] > held.min() + 0.06) & (edges[1:] < held.max() - 0.06)     # one interval in
+    assert np.count_nonzero(inner) >= 8
+    assert sol.error_estimate.values[inner].max() < 1e-5
+
+
 def test_a_refinement_held_by_max_nodes_spends_them_where_the_error_is():
     """Hypersensitive, HS to 1e-8 with at most 300 nodes: the second mesh (278 nodes) wants 374,
     so the meshes after it refine only their worst intervals within the nodes still allowed
