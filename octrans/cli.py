@@ -54,7 +54,7 @@ def cmd_solve(args) -> int:
         mesh["degree"] = args.degree
     print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
     if args.tolerance is not None:
-        mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations)
+        mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations, max_nodes=args.max_nodes)
     if args.free_switches:
         mesh["free_switches"] = True
     compile_mode = {"auto": "auto", "on": True, "off": False, None: None}[args.compile]
@@ -100,7 +100,8 @@ def mesh_table(sol) -> str:
                      f"{r.iterations:5d} {r.wall_time:9.3f} {r.switches:8d}"
                      + ("  times free" if "times free" in r.mesh else "")
                      + ("  tighter solve" if r.tightened else "") + (", discarded" if r.discarded else "")
-                     + ("  restarted from the initial guess" if r.restarted else ""))
+                     + ("  restarted from the initial guess" if r.restarted else "")
+                     + ("  within max_nodes" if r.within_budget else ""))
     return "\n".join(lines)
 
 
@@ -163,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=float, default=None,
                    help="refine the mesh until the relative error estimate is below this (e.g. 1e-6)")
     p.add_argument("--max-mesh-iterations", type=int, default=10, help="meshes a refinement may solve")
+    p.add_argument("--max-nodes", type=int, default=api.MAX_NODES,
+                   help=f"largest mesh a refinement may build (default {api.MAX_NODES})")
     p.add_argument("--free-switches", action="store_true",
                    help="with --tolerance and a local scheme: switch times as NLP variables")
     p.add_argument("--compile", choices=("auto", "on", "off"), default=None,

@@ -130,7 +130,7 @@ def test_the_estimate_on_a_first_order_state_constraint_arc(scheme):
     assert sol.error_estimate.values[inner].max() < 1e-5
 
 
-def test_a_refinement_held_by_max_nodes_spends_them_where_the_error_is():
+def test_a_refinement_held_by_max_nodes_spends_them_where_the_error_is(capsys):
     """Hypersensitive, HS to 1e-8 with at most 300 nodes: the second mesh (278 nodes) wants 374,
     so the meshes after it refine only their worst intervals within the nodes still allowed
     (measured: 286 ... 292 nodes, five meshes more, the objective 4.9e1 -> 4e-8 relative off the
@@ -138,8 +138,13 @@ def test_a_refinement_held_by_max_nodes_spends_them_where_the_error_is():
     sol = oc.solve(oc.problem("hypersensitive"), "hermite-simpson", tolerance=1e-8, max_nodes=300)
     sizes = [r.size for r in sol.mesh_history]
     assert max(sizes) <= 300 and len(sizes) > 3
+    assert [r.within_budget for r in sol.mesh_history][:3] == [False, False, True]
     assert sol.status == oc.Status.OPTIMAL_INACCURATE and "max_nodes=300" in sol.message
     assert relative_error("hypersensitive", sol.objective) < 1e-6
+    from octrans.cli import main
+
+    assert main(["solve", "hypersensitive", "--tolerance", "1e-8", "--max-nodes", "300", "-q"]) == 0
+    assert "within max_nodes" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("scheme, most_nodes", [("hermite-simpson", 1000), ("lgr", 1000), ("trapezoidal", 10000)])

@@ -109,6 +109,8 @@ class MeshRecord:
     discarded: bool = False
     #: the solve warm-started from the previous mesh failed and this one is from the initial guess
     restarted: bool = False
+    #: the mesh was built within ``max_nodes`` by refining only its worst intervals (:func:`within_budget`)
+    within_budget: bool = False
 
 
 class HStrategy:
@@ -321,7 +323,8 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
         est, switches = assess(sol, ocp, pinned, continuous)
         sol._error_estimate = est
-        history.append(_record(scheme, sol, est, pinned.size, tightened=first is not None, restarted=restarted))
+        history.append(_record(scheme, sol, est, pinned.size, tightened=first is not None, restarted=restarted,
+                               within_budget=budget_base is not None))
         if first is not None and est.max > max(tolerance, CHATTER_GROWTH * first.estimate.max) \
                 and has_singular_arc(first.solution, ocp):
             # the tighter solve is worse on a singular arc: its discrete optimum chatters, which
@@ -459,7 +462,8 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     budget = size + int(np.ceil(BUDGET_SHARE * (max_nodes - size)))
     budgeted = within_budget(base, solution, estimate, tolerance, switches, budget) if may_budget else None
     if budgeted is None:
-        return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}"
+        why = "" if may_budget else "; the last mesh built within it did not halve the largest estimate"
+        return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}{why}"
     return (*budgeted, True, "")
 
 
@@ -521,11 +525,11 @@ def _warm_or_restarted(solve_on: Callable, scheme, previous, guess):
 
 
 def _record(scheme, sol, est: ErrorEstimate, switches: int, *, tightened: bool = False,
-            restarted: bool = False) -> MeshRecord:
+            restarted: bool = False, within_budget: bool = False) -> MeshRecord:
     return MeshRecord(
         mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
         objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
         wall_time=float(sol.stats.get("wall_time", 0.0)), status=sol.status.value, switches=switches,
         edges=tuple(map(float, est.edges)), errors=tuple(map(float, est.values)), solver_gap=solver_gap(sol),
-        tightened=tightened, restarted=restarted,
+        tightened=tightened, restarted=restarted, within_budget=within_budget,
     )
