@@ -454,13 +454,14 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     """``(strategy, scheme, within_budget, why_not)`` of the next mesh: ``strategy``'s, or, if
     that exceeds ``max_nodes`` and ``may_budget`` (no budgeted mesh yet, or the last one's
     estimate fell by :data:`STALL_RATIO`), one refined from a copy of ``base`` (the strategy
-    before it built that) with :data:`BUDGET_SHARE` of the nodes still allowed; else
-    ``why_not`` says why there is none."""
+    before it built that) with :data:`BUDGET_SHARE` of the nodes still allowed (all of them if
+    its worst interval alone needs more); else ``why_not`` says why there is none."""
     scheme = strategy.next(solution, estimate, tolerance, switches)
     if (wanted := _mesh_size(scheme)) <= max_nodes:
         return strategy, scheme, False, ""
     budget = size + int(np.ceil(BUDGET_SHARE * (max_nodes - size)))
-    budgeted = within_budget(base, solution, estimate, tolerance, switches, budget) if may_budget else None
+    budgeted = None if not may_budget else (within_budget(base, solution, estimate, tolerance, switches, budget)
+                                            or within_budget(base, solution, estimate, tolerance, switches, max_nodes))
     if budgeted is None:
         why = "" if may_budget else "; the last mesh built within it did not halve the largest estimate"
         return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}{why}"
