@@ -487,14 +487,16 @@ def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float,
     only the worst interval already exceeds it.  The nodes allowed go where the estimate is
     largest, instead of the refinement stopping short of ``max_nodes`` (Alp rider, trapezoidal
     to 1e-6: every interior interval above the tolerance, so the refinement stopped at 7332
-    nodes with its boundary layers 6 times coarser than the 20,000 allowed could make them)."""
+    nodes with its boundary layers 6 times coarser than the 20,000 allowed could make them).
+    ``steps`` halvings of the log range place the threshold within a factor
+    ``(max / tol)^(2^-steps)`` of the smallest that fits."""
     def attempt(above):
         trial = copy.deepcopy(strategy)
         scheme = trial.next(solution, estimate, tolerance, switches, refine_above=above)
         return trial, scheme
 
     lo, hi = np.log(tolerance), np.log(estimate.max)
-    best = attempt(np.exp(hi) * (1 - 1e-12))
+    best = attempt(np.exp(hi) * (1 - 1e-12))            # just below the largest: the worst interval only
     if _mesh_size(best[1]) > max_nodes:
         return None
     for _ in range(steps):
