@@ -185,14 +185,24 @@ def arc_residual(ocp, C, where, C_at, fractions, held_within: float) -> np.ndarr
                 basis[..., i] *= (where - f[j]) / (f[i] - f[j])
     departure = np.max(np.abs(C - np.einsum("ckp,knp->ckn", C_at, basis)), axis=2)        # (nc, K)
     out = np.zeros(K)
-    for lo_hi in ocp.c_bounds:
+    for lo_hi, at in zip(ocp.c_bounds, at_bounds(ocp, C_at, held_within)):
         bound = np.asarray(lo_hi, dtype=float)[:, None]
-        finite = np.isfinite(bound)
-        scale = 1.0 + np.abs(np.where(finite, bound, 0.0))
-        held = finite & np.all(np.abs(C_at - bound[:, :, None]) <= held_within * scale[:, :, None], axis=2)
-        relative = departure / scale
+        relative = departure / (1.0 + np.abs(np.where(np.isfinite(bound), bound, 0.0)))
+        held = np.all(at, axis=2)
         out = np.maximum(out, np.max(np.where(held & (relative > ARC_ACTIVE), relative, 0.0), axis=0))
     return out
+
+
+def at_bounds(ocp, C, within: float) -> np.ndarray:
+    """``(2, nc, ...)``: each path constraint of ``C`` (``nc, ...``) within ``within`` (relative to
+    ``1 + |bound|``) of its lower, then its upper bound (never of an infinite one)."""
+    extra = (slice(None),) + (None,) * (C.ndim - 1)
+    out = []
+    for lo_hi in ocp.c_bounds:
+        bound = np.asarray(lo_hi, dtype=float)[extra]
+        b = np.where(np.isfinite(bound), bound, 0.0)
+        out.append(np.isfinite(bound) & (np.abs(C - b) <= within * (1.0 + np.abs(b))))
+    return np.stack(out)
 
 
 def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
@@ -294,13 +304,7 @@ def on_state_constraint(ocp, X, U, P, t) -> np.ndarray:
     rows = np.flatnonzero(np.diff(ocp.c.sparsity_jac(0, 0).T.colind()))      # rows with a c_x entry
     if not rows.size:
         return np.zeros(t.size, dtype=bool)
-    C = path_values(ocp, X, U, P, t)[rows]
-    held = np.zeros(C.shape, dtype=bool)
-    for lo_hi in ocp.c_bounds:
-        bound = np.asarray(lo_hi, dtype=float)[rows, None]
-        b = np.where(np.isfinite(bound), bound, 0.0)
-        held |= np.isfinite(bound) & (np.abs(C - b) <= ARC_HELD * (1.0 + np.abs(b)))
-    return held.any(axis=0)
+    return at_bounds(ocp, path_values(ocp, X, U, P, t), ARC_HELD)[:, rows].any(axis=(0, 1))
 
 
 def _costates_at(T, lam, slopes, edges, t) -> np.ndarray:
@@ -330,10 +334,10 @@ def stationary_controls(solution, ocp, edges, t, X, U) -> np.ndarray:
     (the linear-quadratic problem ``x' = u`` under every scheme), and a discrete solution that
     drifts along a state constraint's arc (Bryson-Denham, HS 160 nodes: ``v`` near -5e-5 on the
     arc, where it is 0; the estimate 1.5e-5 with them, 2.3e-6 with the interpolated controls
-    there, the true error 2.8e-5).  (Where the costates' node
-    values are off, they overstate: on the Alp rider's arc, HS 9839 nodes, the stationary control
-    is 5 % (smoothly) off the NLP's at the nodes, and the estimate's median is 7.4e-6 against
-    5e-13 with the interpolated control, while the objective is 1.2e-7 from Betts' value.)
+    there, the true error 2.8e-5).  Where the costates' node values are off, they overstate: on
+    the Alp rider's arc (HS, 9839 nodes) the stationary control is 5 % (smoothly) off the NLP's
+    at the nodes, and the estimate's median is 7.4e-6 against 5e-13 with the interpolated
+    control, while the objective is 1.2e-7 from Betts' value.
     """
     if not ocp.nu or not solution.costates or any(np.any(~np.isfinite(v)) for v in solution.costates.values()):
         return U

@@ -454,14 +454,11 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     """``(strategy, scheme, within_budget, why_not)`` of the next mesh: ``strategy``'s, or, if
     that exceeds ``max_nodes`` and ``may_budget`` (no budgeted mesh yet, or the last one's
     estimate fell by :data:`STALL_RATIO`), one refined from a copy of ``base`` (the strategy
-    before it built that) with :data:`BUDGET_SHARE` of the nodes still allowed (all of them if
-    its worst interval alone needs more); else ``why_not`` says why there is none."""
+    before it built that, :func:`within_budget`); else ``why_not`` says why there is none."""
     scheme = strategy.next(solution, estimate, tolerance, switches)
     if (wanted := _mesh_size(scheme)) <= max_nodes:
         return strategy, scheme, False, ""
-    budget = size + int(np.ceil(BUDGET_SHARE * (max_nodes - size)))
-    budgeted = None if not may_budget else (within_budget(base, solution, estimate, tolerance, switches, budget)
-                                            or within_budget(base, solution, estimate, tolerance, switches, max_nodes))
+    budgeted = within_budget(base, solution, estimate, tolerance, switches, size, max_nodes) if may_budget else None
     if budgeted is None:
         why = "" if may_budget else "; the last mesh built within it did not halve the largest estimate"
         return strategy, None, False, f"the next mesh would have {wanted} points, more than max_nodes={max_nodes}{why}"
@@ -480,12 +477,13 @@ def _better_of(base, solution, estimate: ErrorEstimate, history: list[MeshRecord
 
 
 def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
-                  max_nodes: int, steps: int = 12):
+                  size: int, max_nodes: int, steps: int = 12):
     """``(strategy, scheme)`` of the next mesh refined only where the estimate exceeds the
     smallest threshold (between the tolerance and the largest estimate, bisected in log scale)
-    whose mesh has at most ``max_nodes`` points, from copies of ``strategy``; None if refining
-    only the worst interval already exceeds it.  The nodes allowed go where the estimate is
-    largest, instead of the refinement stopping short of ``max_nodes`` (Alp rider, trapezoidal
+    whose mesh fits the budget, from copies of ``strategy``: the current ``size`` plus
+    :data:`BUDGET_SHARE` of the nodes still allowed, or what refining the worst interval alone
+    needs if that is more; None if that exceeds ``max_nodes``.  The nodes allowed go where the
+    estimate is largest, instead of the refinement stopping short of ``max_nodes`` (Alp rider, trapezoidal
     to 1e-6: every interior interval above the tolerance, so the refinement stopped at 7332
     nodes with its boundary layers 6 times coarser than the 20,000 allowed could make them).
     ``steps`` halvings of the log range place the threshold within a factor
@@ -499,10 +497,11 @@ def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float,
     best = attempt(np.exp(hi) * (1 - 1e-12))            # just below the largest: the worst interval only
     if _mesh_size(best[1]) > max_nodes:
         return None
+    budget = max(size + int(np.ceil(BUDGET_SHARE * (max_nodes - size))), _mesh_size(best[1]))
     for _ in range(steps):
         mid = 0.5 * (lo + hi)
         trial = attempt(np.exp(mid))
-        if _mesh_size(trial[1]) <= max_nodes:
+        if _mesh_size(trial[1]) <= budget:
             best, hi = trial, mid
         else:
             lo = mid

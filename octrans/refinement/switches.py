@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..transcriptions.timegrid import TimeGrid
-from .error import hamiltonian_derivatives, path_values
+from .error import at_bounds, hamiltonian_derivatives, path_values
 
 #: a control within this fraction of its range from a bound is at the bound: loose, because an
 #: interior-point solution stays off its bounds where the switching function is small (measured
@@ -143,11 +143,8 @@ def _active_inequalities(solution, ocp) -> np.ndarray:
     X = np.vstack([solution.states[k] for k in ocp.state_names])
     U = np.vstack([solution.controls[k] for k in ocp.control_names])
     P = np.array([solution.parameters[k] for k in ocp.parameter_names], dtype=float)
-    C = path_values(ocp, X, U, P, solution.t)
     lo, hi = (np.asarray(b, dtype=float)[:, None] for b in ocp.c_bounds)
-    inequality = lo != hi
-    with np.errstate(invalid="ignore"):
-        at = [inequality & np.isfinite(b) & (np.abs(C - b) <= ACTIVE * (1.0 + np.abs(b))) for b in (lo, hi)]
+    at = at_bounds(ocp, path_values(ocp, X, U, P, solution.t), ACTIVE) & (lo != hi)[None]
     return np.vstack(at)
 
 
