@@ -148,7 +148,7 @@ def test_face_kkt_against_dense_solve_and_inertia(seed):
     assert fact is not None
     inertia_ok = kkt.inertia_ok()
     rhs = np.concatenate([np.where(fixed, xF, -q - Pd @ xF), np.where(active, b - Ag @ xF, 0.0)])
-    sol, _ = kkt.solve(fact, rhs)
+    sol, _, _ = kkt.solve(fact, rhs)
     f, W = ~fixed, active
     Pff, AWf = Pd[np.ix_(f, f)], Ag[np.ix_(W, f)]
     K = np.block([[Pff, AWf.T], [AWf, np.zeros((W.sum(), W.sum()))]])
@@ -187,7 +187,7 @@ def test_face_kkt_dual_regularisation_keeps_the_unpivoted_ldl_stable():
             assert kkt.load(P, Ag)
             fact = kkt.factor(np.zeros(n, dtype=bool), np.ones(m, dtype=bool))
             assert fact is not None
-            sol, res = kkt.solve(fact, rhs)
+            sol, res, _ = kkt.solve(fact, rhs)
             if reg_dual == 1e-9:
                 assert res < 1e-9
                 np.testing.assert_allclose(sol, dense, atol=1e-7 * np.abs(dense).max())
@@ -211,6 +211,34 @@ def test_polish_gives_up_on_a_singular_face():
     assert res is None and kkt.factorisations == 1
 
 
+def test_a_face_inconsistent_below_the_singular_threshold_is_found_by_its_stalled_refinement(monkeypatch):
+    """Two copies of one active row, x0 + x1 = 1 and = 1 + 1e-6: the refined residual stays near
+    5e-7 of the rhs, far below FaceKKT.SINGULAR, but the refinement stops contracting at once, so
+    the face is singular without SuperLU's confirmation (on the two-link arm 68 such faces cost
+    22 ms of SuperLU each).  The consistent copies (= 1 and = 1) are solved: x = (0.5, 0.5, 0, 0)."""
+    from octrans.solvers import qp
+
+    def no_lu(*_):
+        raise AssertionError("SuperLU called on a face whose refinement stalled")
+
+    monkeypatch.setattr(qp.FaceSolver, "_lu_solve", no_lu)
+    n = 4
+    P = sp.identity(n, format="csc")
+    Ag = sp.csr_matrix(np.array([[1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]]))
+    A = sp.vstack([Ag, sp.identity(n)], format="csc")
+    bounds = np.full(n, 10.0)
+    for second, singular in ((1.0 + 1e-6, True), (1.0, False)):
+        l = np.concatenate([[1.0, second], -bounds])
+        u = np.concatenate([[1.0, second], bounds])
+        kkt = FaceKKT(P, Ag)
+        face = qp.FaceSolver(P, np.zeros(n), A, l, u, bound_rows=2, kkt=kkt).solve(
+            np.zeros(n + 2, dtype=bool), np.zeros(n + 2, dtype=bool))
+        if singular:
+            assert face == "singular" and kkt.factorisations == 1
+        else:
+            np.testing.assert_allclose(face.x, [0.5, 0.5, 0.0, 0.0], atol=1e-8)
+
+
 def test_polish_backs_off_a_singular_face_without_the_lu(monkeypatch):
     """x0 + x1 = 1 with x0 <= 0.4 and x1 >= 0.7 both violated at the face minimiser (0.5, 0.5):
     fixing both is inconsistent (the start (0.2, 0.8, 0) is inside both).  QDLDL's refinement leaves a residual of the size of the rhs,
@@ -222,7 +250,7 @@ def test_polish_backs_off_a_singular_face_without_the_lu(monkeypatch):
     def no_lu(*_):
         raise AssertionError("SuperLU called on a face QDLDL showed to be singular")
 
-    monkeypatch.setattr(qp, "splu", no_lu)
+    monkeypatch.setattr(qp.FaceSolver, "_lu_solve", no_lu)
     P = sp.identity(3, format="csc")
     q = np.array([-0.5, -0.5, 0.0])
     Ag = sp.csr_matrix(np.array([[1.0, 1.0, 0.0]]))

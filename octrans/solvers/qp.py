@@ -19,6 +19,7 @@ Multipliers follow OSQP's (and CasADi's) sign: ``y < 0`` at an active lower boun
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -117,6 +118,13 @@ class FaceKKT:
     # (measured on the tether with reg_dual = 1e-9: unstable faces refine to 1e-4 at worst, and
     # SuperLU then solves them; singular ones stay at 1e-2 .. 1, and SuperLU confirmed each)
     SINGULAR = 1e-2
+    # refinement steps, and the contraction each must reach (else the face is singular).  Measured
+    # on the two-link arm (HS 200) and the four tether cases (HS 400), 20 refinement steps each:
+    # every face whose residual SuperLU later brought below SOLVE_TOL contracted by 0.3-0.8 a step
+    # (and reached 1e-8 within 20 steps but one, at 1.1e-7); every face SuperLU found singular
+    # (68 of 76, and 14 of 15) stalled at 0.97-1.0 a step or grew, at 1e-7 .. 1e-3 where
+    # SINGULAR did not see it: 22 ms of SuperLU each, a third of the two-link arm's solve
+    REFINE_STEPS, CONTRACTION = 30, 0.9
 
     def load(self, P, A_g) -> bool:
         """Take the values of ``P`` (symmetric) and ``A_g``; False if they leave the pattern."""
@@ -179,16 +187,16 @@ class FaceKKT:
             self._inertia = bool(np.all(np.isfinite(D)) and np.sum(D > 0) == self.n and np.sum(D < 0) == self.m)
         return self._inertia
 
-    def solve(self, face, rhs):
-        """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``;
-        returns the iterate of least residual and that residual (max norm)."""
+    def solve(self, face, rhs) -> Refined:
+        """``K0^{-1} rhs`` by the regularised factors and iterative refinement on the exact ``K0``
+        (:func:`refine`: the iterate of least residual, that residual, and whether it stalled)."""
         U, diagonal = face
         UT = self._UT  # U's transpose: a CSR view of the same arrays
 
         def K0(v):
             return U @ v + UT @ v - diagonal * v
 
-        return refine(self.solver.solve, K0, rhs, steps=5)
+        return refine(self.solver.solve, K0, rhs, steps=self.REFINE_STEPS, contraction=self.CONTRACTION)
 
 
 def _row_indices(M: sp.csr_matrix, rows: np.ndarray) -> np.ndarray:
@@ -208,11 +216,19 @@ def _scale(v: np.ndarray) -> float:
     return max(1.0, float(np.max(np.abs(v), initial=0.0)))
 
 
-def refine(solve, K0, rhs: np.ndarray, steps: int):
+class Refined(NamedTuple):
+    """What :func:`refine` returns: the iterate of least residual, that residual (max norm), and
+    whether the refinement stopped because a step did not contract the residual enough."""
+    x: np.ndarray
+    residual: float
+    stalled: bool
+
+
+def refine(solve, K0, rhs: np.ndarray, steps: int, contraction: float = 1.0) -> Refined:
     """``solve(rhs)`` (regularised factors) improved by up to ``steps`` steps of iterative
-    refinement against the exact matrix (``K0(v)`` its product); the iterate of least residual
-    and that residual (max norm).  It stops at 1e-14 relative or when the residual stops
-    decreasing (a singular ``K0``)."""
+    refinement against the exact matrix (``K0(v)`` its product).  It stops at 1e-14 relative, or
+    (``stalled``) after a step that did not bring the residual below ``contraction`` times the
+    best so far (a singular or inconsistent ``K0``: the refinement no longer converges)."""
     sol = solve(rhs)
     tol = 1e-14 * _scale(rhs)
     r = rhs - K0(sol)
@@ -224,9 +240,12 @@ def refine(solve, K0, rhs: np.ndarray, steps: int):
         r = rhs - K0(sol)
         res = float(np.max(np.abs(r), initial=0.0))
         if not res < best_res:
-            break
+            return Refined(best, best_res, True)
+        contracted = res < contraction * best_res
         best, best_res = sol, res
-    return best, best_res
+        if not contracted:
+            return Refined(best, best_res, True)
+    return Refined(best, best_res, False)
 
 
 #: multipliers below this (relative to max(1, |y|)) have no sign; constraint gaps and
@@ -310,15 +329,15 @@ class FaceSolver:
         singular = False
         if fact is not None:
             rhs = np.concatenate([np.where(fixed, xs, -q - Pxs), np.where(general[:br], bvals[:br] - self.Ag @ xs, 0.0)])
-            sol, res = kkt.solve(fact, rhs)
+            sol, res, stalled = kkt.solve(fact, rhs)
             if np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs):
                 xs[free] = sol[:n][free]
                 ys[:br] = sol[n:]
             else:  # LDL' without pivoting was unstable here (the pivoting LU below instead), or the
-                # face is singular: a residual the refinement left at the size of the rhs is
-                # inconsistency, not instability (on the librating tether the LU then always
-                # confirmed it, at 30 ms a time)
-                singular = np.all(np.isfinite(sol)) and res > kkt.SINGULAR * _scale(rhs)
+                # face is singular: a residual the refinement left at the size of the rhs, or one
+                # it stopped reducing, is inconsistency, not instability (the LU had confirmed
+                # each such face, at 20-30 ms a time: FaceKKT.CONTRACTION)
+                singular = np.all(np.isfinite(sol)) and (stalled or res > kkt.SINGULAR * _scale(rhs))
                 fact = None
         if fact is None:
             if singular:
@@ -346,11 +365,11 @@ class FaceSolver:
             lu = factorise(K)
         except RuntimeError:
             return "failed"
-        sol, res = refine(lu.solve, K0.__matmul__, rhs, steps=3)
+        sol, res, _ = refine(lu.solve, K0.__matmul__, rhs, steps=3)
         if isinstance(lu, BorderedLU) and not (np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs)):
             # the border's elimination lost accuracy (a near-singular sparse part): SuperLU on all
             try:
-                sol, res = refine(splu(K).solve, K0.__matmul__, rhs, steps=3)
+                sol, res, _ = refine(splu(K).solve, K0.__matmul__, rhs, steps=3)
             except RuntimeError:
                 return "failed"
         if not np.all(np.isfinite(sol)):
@@ -401,7 +420,7 @@ class FaceSolver:
             rhs_rows[j] = sign
         rhs = np.concatenate([np.where(face.fixed, e, -(self.P @ e)),
                               np.where(face.general[:br], rhs_rows - self.Ag @ e, 0.0)])
-        sol, res = self.kkt.solve(face.fact, rhs)
+        sol, res, _ = self.kkt.solve(face.fact, rhs)
         if not (np.all(np.isfinite(sol)) and res <= SOLVE_TOL * _scale(rhs)):
             return None
         return np.where(face.fixed, e, sol[:n])
