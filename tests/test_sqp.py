@@ -420,6 +420,39 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     assert solver.face_step(H3, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
 
 
+def test_an_osqp_run_stopped_by_its_iteration_limit_is_not_resumed_at_a_tighter_tolerance(monkeypatch):
+    """OSQP proposes at a loose tolerance and is re-run warm at tighter ones while the polish fails;
+    but a run that ended at its iteration limit did not reach even the loose one, and resuming
+    it seldom gave a point the polish could finish (1 of 19 such QPs on eight suite cells, 6 s of
+    their 22): one OSQP call then, and its point is the QP's answer."""
+    from collections import Counter
+
+    from octrans.solvers import qp
+    from octrans.solvers.sqp import qpsolve
+    from octrans.solvers.sqp.settings import resolve
+
+    class Stub:
+        def __init__(self, limit):
+            self.limit, self.calls = limit, []
+
+        def solve(self, P, q, A, l, u, *, x0=None, y0=None, eps=1e-6):
+            self.calls.append(eps)
+            return qp.QPResult(np.zeros(2), np.zeros(3), "solved_inaccurate", iterations=1000,
+                               info={"iteration_limit": self.limit})
+
+    monkeypatch.setattr(qpsolve, "primal_dual_active_set", lambda *a, **k: None)  # the polish fails
+    P = sp.identity(2, format="csc")
+    J = sp.csc_matrix(np.ones((1, 2)))
+    solver = qpsolve.QPSolver(resolve({}), P, J, Counter())
+    A = sp.vstack([J, sp.identity(2)], format="csc")
+    l, u = np.array([1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
+    for limit, calls in ((False, 3), (True, 1)):
+        stub = Stub(limit)
+        res = solver.solve(P, np.zeros(2), A, l, u, None, None, 1e-9, backend=stub, bound_rows=1)
+        assert len(stub.calls) == calls and res.iterations == 1000 * calls
+        assert stub.calls[0] == qpsolve.POLISH_PROPOSAL_TOL
+
+
 @pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
 def test_bang_bang_options_on_the_minimum_time_double_integrator(scheme):
     """Bang-bang, t_f* = 2 (analytic): the interior start + face steps (made to go through their

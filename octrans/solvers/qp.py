@@ -638,7 +638,7 @@ class OSQPBackend:
         if status in ("max_iterations",) and np.all(np.isfinite(x)):
             status = "solved_inaccurate"
         return QPResult(x, y, status, iterations=int(res.info.iter), polished=res.info.status_polish == 1,
-                        info={"native": res.info.status})
+                        info={"native": res.info.status, "iteration_limit": res.info.status == "maximum iterations reached"})
 
 
 class CvxpyBackend:

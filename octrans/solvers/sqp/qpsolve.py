@@ -79,7 +79,9 @@ class QPSolver:
               bound_rows: int | None = None, kkt: FaceKKT | None = None) -> QPResult:
         """OSQP then our polish.  With the polish on, OSQP only has to find the active set, so it
         starts at a loose tolerance and is tightened (warm-started) only if the polish fails —
-        the inexact-SQP economy that makes first-order QP solvers usable here.  ``polish=False``:
+        the inexact-SQP economy that makes first-order QP solvers usable here — and did not stop
+        at its iteration limit (resumed, such a run gave the polish a point it could finish on 1
+        of 19 QPs of eight suite cells, at 6 s of their 22: its point is then the answer).  ``polish=False``:
         OSQP proposes an active set for a face step (an even looser tolerance).  The polish
         factorises by QDLDL on ``kkt`` (default: the SQP QP's :class:`..qp.FaceKKT` when the
         general rows are the constraints, ``bound_rows == m``)."""
@@ -105,7 +107,7 @@ class QPSolver:
                 self.stats["polish_successes"] += 1
                 res = pol
                 break
-            if tol <= eps:
+            if tol <= eps or res.info.get("iteration_limit"):
                 break
             tol = max(tol * 1e-2, min(eps, 1e-7))
             x0, y0 = res.x, res.y
