@@ -317,6 +317,22 @@ def test_contradictory_problem_is_infeasible_quickly():
     assert "contradictory" in sol.message
 
 
+def test_a_long_elastic_streak_after_a_feasible_iterate_is_a_qp_failure_not_infeasibility(monkeypatch):
+    """The streak rule (ELASTIC_STREAK_MAX elastic steps in a row: locally infeasible) is made to
+    fire at the first accepted iterate: on the linear-quadratic problem that iterate satisfies
+    the linear dynamics, so the verdict is the QPs' failure (numerical_error, with the QP's
+    message), never 'infeasible'; on the contradictory problem, never feasible, it stays
+    'infeasible'."""
+    from octrans.solvers.sqp import run
+    from octrans.testing import contradictory_problem
+
+    monkeypatch.setattr(run, "ELASTIC_STREAK_MAX", -1)
+    sol = oc.solve(oc.problem("linear-quadratic"), "trapezoidal", nodes=20, solver="sqp")
+    assert sol.status == oc.Status.NUMERICAL_ERROR and "QP subproblem" in sol.message
+    sol = oc.solve(contradictory_problem(), "trapezoidal", nodes=20, solver="sqp")
+    assert sol.status == oc.Status.INFEASIBLE
+
+
 def test_nan_at_the_guess_is_a_clear_status():
     p = oc.Problem("nan")
     x = p.state("x", initial=0.0, final=1.0)

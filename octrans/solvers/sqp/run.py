@@ -86,6 +86,7 @@ class SQPRun:
         self.interior = s.interior_start and nlp.lam_g0 is None
         self.barrier = Barrier(self.ev, s.barrier_init) if self.interior else NoBarrier()
         self.dropped_at = -2  # the iteration at which the barrier went below 0.1 tol
+        self.feasible_seen = False  # an iterate satisfied the constraints to tol
 
     def run(self) -> NLPResult:
         t_start = time.perf_counter()
@@ -103,6 +104,7 @@ class SQPRun:
                 break
             if self.termination.converged is it and self.barrier.on:  # converged with the barrier
                 self.drop_barrier(k, search)  # on: a few plain SQP steps on the true bounds finish
+            self.feasible_seen = self.feasible_seen or self.ev.violation(it.g) <= self.s.tol
             if k == self.s.max_iter or time.perf_counter() - t_start > self.s.time_limit:
                 status = "max_iterations" if k == self.s.max_iter else "time_limit"
                 break
@@ -203,6 +205,11 @@ class SQPRun:
                 "the curvature the QPs lack)")
 
     def result(self, it: Iterate, code: str, iterations: int, t_start: float, extra: str = "") -> NLPResult:
+        if code == "infeasible" and self.feasible_seen:
+            # a point satisfying the constraints was met: the problem is not infeasible, the
+            # steps from here failed (Goddard's rocket, LGR 40 x 5: 'infeasible' at a violation of
+            # 3e-5 after iterates feasible to 1e-9, its elastic QPs at |y| ~ 1e15)
+            code = "qp_failed"
         status = STATUS_MAP[code]
         if status != Status.OPTIMAL:
             extra += self.inaccurate_qp_advice()
