@@ -5,7 +5,8 @@
     python benchmarks/sqp_suite.py                          # all problems x six schemes, both solvers
     python benchmarks/sqp_suite.py --presets plain,bang-bang --problems rocket-car --out sqp.md
 
-Each cell is solved by IPOPT and by the SQP with each preset (``--presets``, default: the SQP's
+The problems are the suite's and its refinement cases (the hang glider, the Alp rider, the
+hypersensitive problem).  Each cell is solved by IPOPT and by the SQP with each preset (``--presets``, default: the SQP's
 default), each solve in a fresh process capped by the solver's own time limit (``--time-limit``,
 60 s).  A cell counts as *solved by the SQP* when IPOPT's status is ``optimal`` and the SQP's
 is too, with an objective no worse than IPOPT's by more than 1e-6 relative (issue #16's
@@ -40,14 +41,16 @@ def sqp_cell(ip: dict, sq: dict, sense: int = 1) -> tuple[str, bool]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from octrans_textbook.suite import SUITE
+    from octrans_textbook.suite import REFINEMENT_CASES, SUITE
 
     import octrans as oc
     from octrans.solvers.sqp.settings import DEFAULT_PRESET
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--schemes", default=",".join(SCHEMES))
-    ap.add_argument("--problems", default=",".join(SUITE))
+    # the refinement cases too: their fixed-mesh NLPs are far from the continuous optimum, but
+    # the SQP and IPOPT solve the same NLP, which is what this table compares
+    ap.add_argument("--problems", default=",".join([*SUITE, *REFINEMENT_CASES]))
     ap.add_argument("--presets", default=DEFAULT_PRESET, help="comma-separated SQP presets")
     ap.add_argument("--nodes", type=int, default=200)
     ap.add_argument("--segments", type=int, default=40)
