@@ -436,6 +436,34 @@ def test_face_step_solves_the_face_qp_with_an_indefinite_hessian():
     assert solver.face_step(H3, np.zeros(3), A, l, u, np.zeros(3), np.zeros(4), scale=2.0) is None
 
 
+def test_refinement_reports_a_stall_but_not_a_residual_gone_nan():
+    """Iterative refinement of K x = b (K = diag(1, 2)) with an approximate inverse: one that
+    contracts (M = diag(1.1, 2.2): error x0.09 a step) reaches 1e-14 and has not stalled; one
+    that stops contracting (a singular K's inconsistent part, here M's solve leaves the second
+    component's residual unchanged) has; a solve that returns NaN has not (that is instability,
+    for the pivoting LU to settle, not a singular face)."""
+    from octrans.solvers.qp import refine
+
+    b = np.array([1.0, 1.0])
+
+    def K0(v):
+        return np.array([1.0, 2.0]) * v
+
+    good = refine(lambda r: r / np.array([1.1, 2.2]), K0, b, steps=30, contraction=0.9)
+    assert not good.stalled and good.residual < 1e-14
+    np.testing.assert_allclose(good.x, [1.0, 0.5], rtol=1e-13)
+    flat = refine(lambda r: np.array([r[0], 0.0]), K0, b, steps=30, contraction=0.9)
+    assert flat.stalled and flat.residual == pytest.approx(1.0)
+    calls = []
+
+    def nan_after_first(r):
+        calls.append(1)
+        return r / 1.5 if len(calls) == 1 else np.full(2, np.nan)
+
+    gone = refine(nan_after_first, K0, b, steps=30, contraction=0.9)
+    assert not gone.stalled and np.all(np.isfinite(gone.x))
+
+
 def test_an_osqp_run_stopped_by_its_iteration_limit_is_not_resumed_at_a_tighter_tolerance(monkeypatch):
     """OSQP proposes at a loose tolerance and is re-run warm at tighter ones while the polish fails;
     but a run that ended at its iteration limit did not reach even the loose one, and resuming

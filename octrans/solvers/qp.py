@@ -239,8 +239,8 @@ def refine(solve, K0, rhs: np.ndarray, steps: int, contraction: float = 1.0) -> 
         sol = sol + solve(r)
         r = rhs - K0(sol)
         res = float(np.max(np.abs(r), initial=0.0))
-        if not res < best_res:
-            return Refined(best, best_res, True)
+        if not res < best_res:  # (a residual gone NaN is instability, not a singular K0)
+            return Refined(best, best_res, bool(np.isfinite(res)))
         contracted = res < contraction * best_res
         best, best_res = sol, res
         if not contracted:
