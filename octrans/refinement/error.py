@@ -400,9 +400,8 @@ def arc_controls(solution, ocp, edges, t, X, U, P) -> tuple[np.ndarray, np.ndarr
     held = at_bounds(ocp, path_values(ocp, Xn, Un, P, T), ARC_HELD)[:, rows].any(axis=0)      # (rows, nodes)
     k_of = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, edges.size - 2)
     first, last = np.searchsorted(T, edges[:-1], side="left"), np.searchsorted(T, edges[1:], side="right")
-    distinct = np.concatenate([[0], np.cumsum(np.concatenate([[True], np.diff(T) > 0]))])
-    at = np.minimum(first, T.size - 1)
-    times = distinct[last] - distinct[first] + ((first < last) & (first > 0) & (T[np.maximum(at, 1) - 1] == T[at]))
+    distinct = np.unique(T)                          # (a jump's two nodes share their time)
+    times = np.searchsorted(distinct, edges[1:], side="right") - np.searchsorted(distinct, edges[:-1], side="left")
     loose = np.concatenate([np.zeros((rows.size, 1), dtype=int), np.cumsum(~held, axis=1)], axis=1)
     arc = (loose[:, last] == loose[:, first]) & ((times > 0) & (times < POLY_NODES))[None, :]  # local intervals held
     if not arc.any():
