@@ -136,3 +136,19 @@ def test_an_objective_held_off_its_optimum_by_ipopts_gap_is_solved_again():
     assert given.objective - default.objective > 1e-6 * default.objective
     smooth = oc.solve(oc.problem("brachistochrone"), "hermite-simpson", nodes=100)
     assert "complementarity gap" not in smooth.message and "solved again" not in smooth.message
+
+
+def test_ipopt_leaves_a_degenerate_guess_along_the_violations_negative_curvature():
+    """The hanging chain (COPS 3.0) from the default guess ``u = 0``, where the length's
+    derivative vanishes: IPOPT ends ``Restoration_Failed`` at its first iteration there (before
+    this was handled the solve ended ``numerical_error`` with the objective of the guess, 2.0).
+    octrans starts it again from the guess moved along the violation's negative curvature, says
+    so, and the refinement reaches the catenary's closed-form energy (measured 4.6e-9 off)."""
+    p = oc.problem("hanging-chain")
+    sol = oc.solve(p, "hermite-simpson", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert relative_error("hanging-chain", sol.objective) < 1e-6
+    first = oc.solve(p, "hermite-simpson")
+    assert first.success and first.stats["degenerate_guess"] and "degenerate" in first.message
+    # Dido's length is the same integral, from a guess off u = 0: one start
+    assert "degenerate_guess" not in oc.solve(oc.problem("dido"), "hermite-simpson").stats

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any, ClassVar
 
@@ -64,6 +65,16 @@ GAP_FLOOR = 1e-12
 #: the re-solve's ``tol``: on the crane's six cells the gap fell to 3e-9 of ``|f|`` and the objective
 #: to within 1e-8 of the reference (HS 200: 9.6e-9, against 8.5e-6), in 4-7 more iterations
 GAP_TOL = 1e-12
+
+#: IPOPT's statuses of a step it could not compute.  Within DEGENERATE_ITERATIONS of a cold start
+#: they mean a degenerate guess: on the hanging chain (COPS 3.0; ``x' = u``, length
+#: ``int sqrt(1 + u^2) dt = 4`` as a state with both ends fixed) the guess ``u = 0`` zeroes the
+#: length's derivative, its defect rows then fix the length state alone, one equation too many,
+#: and IPOPT (octrans' NLP, or the same NLP written in plain CasADi) ends ``Restoration_Failed``
+#: at iteration 1 with the trapezoidal rule and Hermite-Simpson; from ``u = 1e-3`` it solves
+DEGENERATE_START = ("Restoration_Failed", "Error_In_Step_Computation")
+DEGENERATE_ITERATIONS = 1
+
 
 def gap_advice(share: float) -> str:
     """The message's note on a complementarity gap of ``share`` of ``|f|``."""
@@ -174,6 +185,9 @@ class Ipopt(NLPSolver):
         :data:`GAP_NOTE_SHARE` of ``|f|`` is solved again from its primal and dual point at ``tol
         =`` :data:`GAP_TOL` unless ``tol`` was given (:meth:`_note_gap` says so then)."""
         first = self._solve_once(nlp)
+        if first.native_status in DEGENERATE_START and first.iterations <= DEGENERATE_ITERATIONS \
+                and nlp.lam_g0 is None and not nlp.primal_from_solution:
+            first = self._from_escaped_guess(nlp, first)
         share = first.stats["complementarity_gap"] / max(abs(first.f), GAP_FLOOR)
         if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given:
             return first
@@ -192,6 +206,40 @@ class Ipopt(NLPSolver):
         now = second.stats["complementarity_gap"] / max(abs(second.f), GAP_FLOOR)
         second.message += (f"; solved again at tol {GAP_TOL:g} from its first answer, whose complementarity gap "
                            f"was {share:.1e} of |f| (now {now:.1e})")
+        return second
+
+    def _from_escaped_guess(self, nlp: NLP, failed: NLPResult) -> NLPResult:
+        """IPOPT again from the guess moved along the most negative curvature of the constraint
+        violation (the SQP restoration's escape from a degenerate point,
+        :func:`.sqp.restoration.negative_curvature_step`), after ``failed``, its failure at the
+        guess; ``failed`` itself, with a note, where the violation has no such direction."""
+        from .sqp.iterate import Evaluator
+        from .sqp.restoration import negative_curvature_step
+
+        ev = Evaluator(nlp)
+        z0 = np.clip(np.asarray(nlp.z0, float), ev.lbz, ev.ubz)
+        _, g0 = ev.values(z0)
+        viol = ev.violation(g0) if np.all(np.isfinite(g0)) else math.nan
+        escaped = negative_curvature_step(ev, z0, g0, viol) if viol > 0 else None
+        why = f"IPOPT could not compute a step at the guess ({failed.native_status} after {failed.iterations} iteration(s))"
+        if escaped is None:
+            failed.message += (f"; {why}, and the constraint violation has no direction of negative curvature "
+                               "there to leave it by: give a guess= off the degenerate point (a control of 0 "
+                               "where the dynamics' derivative in it vanishes, as sqrt(1 + u^2))")
+            return failed
+        settings = dict(self.settings)
+        if "max_wall_time" in settings:                 # the caller's limit covers both solves
+            spent = failed.stats["solver_setup_time"] + failed.stats["solve_time"]
+            settings["max_wall_time"] = max(float(settings["max_wall_time"]) - spent, 1e-3)
+        second = Ipopt(**settings)._solve_once(dataclasses.replace(nlp, z0=escaped[0]))
+        second.iterations += failed.iterations
+        for key in ("solver_setup_time", "solve_time", "function_evaluation_time", "solver_internal_time"):
+            second.stats[key] += failed.stats[key]
+        second.stats["degenerate_guess"] = True
+        moved = float(np.max(np.abs(escaped[0] - z0), initial=0.0))
+        second.message += (f"; {why}: the guess is degenerate (its linearised constraints are rank-deficient), "
+                           f"so IPOPT started again from it moved by up to {moved:.2g} along the constraint "
+                           "violation's most negative curvature")
         return second
 
     def _solve_once(self, nlp: NLP) -> NLPResult:

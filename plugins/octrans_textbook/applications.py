@@ -15,8 +15,9 @@ extremals (cart-pole), two bang-bang torques on coupled nonlinear dynamics under
 (rigid-body reorientation).  :data:`APPLICATIONS` gives their reference optima and sources;
 they are merged into :data:`~octrans_textbook.suite.SUITE`.  The Alp rider (Betts), whose fixed
 meshes end in local minima, is here too but listed with the refinement cases
-(:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so is the hang glider, whose coarse
-meshes admit discrete optima far from the true one.
+(:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so are the hang glider, whose coarse
+meshes admit discrete optima far from the true one, and COPS' hanging chain, whose natural
+statement starts from a degenerate guess and leaves its control unbounded.
 """
 from __future__ import annotations
 
@@ -269,6 +270,64 @@ def hang_glider() -> oc.Problem:
     p.dynamics({x: vx, y: vy, vx: (-lift * vy_air - drag * vx) / (mass * speed),
                 vy: (lift * vx - drag * vy_air) / (mass * speed) - g})
     p.maximize(p.final(x))
+    return p
+
+
+def hanging_chain_optimum(a: float = 1.0, b: float = 3.0, length: float = 4.0) -> float:
+    """The catenary's potential energy: ``x + lam = c cosh((t - t0) / c)`` through ``(0, a)`` and
+    ``(1, b)`` with the given length fixes ``c, t0, lam`` (Newton's method from the COPS case's
+    values); ``J = int (c cosh s - lam) cosh s dt``, ``s = (t - t0) / c``, in closed form."""
+    from scipy.optimize import fsolve
+
+    def conditions(v):
+        c, t0, lam = v
+        return [c * math.cosh(-t0 / c) - lam - a, c * math.cosh((1 - t0) / c) - lam - b,
+                c * (math.sinh((1 - t0) / c) - math.sinh(-t0 / c)) - length]
+
+    c, t0, lam = fsolve(conditions, [0.16, 0.41, 0.009], xtol=1e-12)
+    s0, s1 = -t0 / c, (1 - t0) / c
+    # int c cosh^2 s dt = c^2 (s/2 + sinh(2 s)/4), int lam cosh s dt = lam c sinh s (dt = c ds)
+    return float(c * c * ((s1 - s0) / 2 + (math.sinh(2 * s1) - math.sinh(2 * s0)) / 4)
+            - lam * c * (math.sinh(s1) - math.sinh(s0)))
+
+
+@with_optimum("hanging-chain")
+def hanging_chain(length: float = 4.0) -> oc.Problem:
+    r"""The hanging chain of COPS 3.0 (Dolan, More & Munson 2004, problem 3): the curve of given
+    length between two heights with the least potential energy, a catenary::
+
+        min  int_0^1 x sqrt(1 + u^2) dt
+        x' = u,   z' = sqrt(1 + u^2),   x(0) = 1, x(1) = 3,   z(0) = 0, z(1) = L = 4
+
+    The length is a state fixed at both ends, as a user writes it, and ``u`` is left at the
+    default guess 0 and unbounded.  Two things follow, both measured:
+
+    - ``u = 0`` is a degenerate guess: the length's derivative ``u / sqrt(1 + u^2)`` vanishes, the
+      defects of ``z`` then fix ``z`` alone with one equation too many, and IPOPT ends
+      ``Restoration_Failed`` at its first iteration (octrans' NLP and the same NLP written in
+      plain CasADi alike).  octrans starts IPOPT again off that point (``octrans.solvers.ipopt``,
+      ``DEGENERATE_START``); the trapezoidal rule and compressed Hermite-Simpson then refine to
+      the reference.
+    - The unbounded control lets separated Hermite-Simpson, LGR and LGL fold length into a spike
+      of ``u`` (|u| = 100 .. 10^4, the catenary's steepest slope is 18.3) whose cost their
+      quadrature samples at one or two points: discrete optima 6e-4 .. 9e-2 *below* the
+      catenary (separated HS at 87-100 nodes, LGR and LGL at 10-20 segments of degree 5), or
+      iterates that diverge (200 nodes, 40 segments).  The error estimate reports them
+      (5e2 .. 7e2), the refinement's next mesh does not converge from there, and the solve ends
+      ``optimal_inaccurate`` saying so.  A bound ``|u| <= 30`` keeps them finite but still below
+      the optimum on 40 x 5 (LGR 1.7e-3, LGL 3.1e-4).  LG, the trapezoidal rule and compressed
+      Hermite-Simpson found the catenary in every solve tried.
+    """
+    if not length > math.sqrt(5.0):  # longer than the chord from (0, 1) to (1, 3)
+        raise oc.DefinitionError(f"hanging_chain: length must exceed the chord sqrt(5) = 2.236; got {length!r}")
+    p = oc.Problem("hanging-chain")
+    p.description = "catenary: a length fixed as a state, an unbounded control from a degenerate guess"
+    x = p.state("x", initial=1.0, final=3.0)
+    z = p.state("z", initial=0.0, final=length)
+    u = p.control("u")
+    p.final_time(1.0)
+    p.dynamics({x: u, z: np.sqrt(1.0 + u**2)})
+    p.minimize(p.integral(x * np.sqrt(1.0 + u**2)))
     return p
 
 

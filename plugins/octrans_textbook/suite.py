@@ -17,7 +17,7 @@ import numpy as np
 
 import octrans as oc
 
-from .applications import APPLICATIONS
+from .applications import APPLICATIONS, hanging_chain_optimum
 from .references import with_optimum
 
 # ----------------------------------------------------------------------------------------
@@ -611,6 +611,15 @@ REFINEMENT_CASES = {
                   "1248.0310254972) and LGL (3553 points: 1248.0310254956) agreeing to 1.3e-12",
         "digits": 11,
         "kind": "coarse-mesh-exploit",
+    },
+    "hanging-chain": {
+        "factory": "octrans_textbook.applications:hanging_chain",
+        "reference": hanging_chain_optimum(),
+        "source": "COPS 3.0 problem 3 (Dolan, More & Munson 2004; their guess u = 8 (t - 1/4), ours "
+                  "the default 0); the catenary through (0, 1) and (1, 3) of length 4, J in closed "
+                  "form (hanging_chain_optimum; 5.0684801109934158 with mpmath at 40 digits)",
+        "digits": 15,
+        "kind": "degenerate-guess-unbounded-control",
     },
 }
 
