@@ -1117,3 +1117,22 @@ def test_a_guess_where_a_constraint_is_flat_is_left_along_negative_curvature():
     sol = oc.solve(p, "lgr", segments=10, degree=5, solver="sqp")
     assert sol.status == oc.Status.OPTIMAL and sol.stats["restoration_curvature_steps"] >= 1
     assert sol.objective == pytest.approx(area, rel=1e-7)
+
+
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
+def test_a_line_search_failed_in_the_smallest_box_at_an_infeasible_point_restores(scheme):
+    """The batch reactor (max x2(1), x1' = -(u + u^2/2) x1, x2' = u x1, 0 <= u <= 5) from the
+    default guess: the box shrank from 0.1 to its floor over elastic steps that the box itself
+    made inconsistent (the violation 0.146 throughout), and the SQP ended 'line_search_failed'
+    with the trapezoidal rule and Hermite-Simpson.  A restoration phase there instead: the
+    SQP reaches IPOPT's optimum of the same NLP (IPOPT at tol 1e-12; measured within 1e-10), and
+    the suite's reference to the schemes' accuracy on 50 nodes (measured 4.2e-5 and 1.2e-5)."""
+    from octrans_textbook.suite import relative_error
+
+    p = oc.problem("batch-reactor")
+    ipopt = oc.solve(p, scheme, solver_options={"tol": 1e-12})
+    sol = oc.solve(p, scheme, solver="sqp")
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.stats["restoration_phases"] >= 1
+    assert sol.objective == pytest.approx(ipopt.objective, rel=1e-8)
+    assert relative_error("batch-reactor", sol.objective) < 1e-4

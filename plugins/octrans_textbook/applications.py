@@ -1,6 +1,6 @@
 """Published application problems of the optimal control literature, with reference optima.
 
-Thirteen problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
+Fourteen problems that the solver literature (COPS, Betts' book, GPOPS-II's examples) uses to test
 transcriptions and NLP solvers, each exercising what the textbook problems of :mod:`.suite` do
 not: four controls under two path inequalities (free-flying robot), a bang-singular-bang
 control of a stiff reaction (catalyst mixing), a singular arc under free final time with
@@ -11,8 +11,9 @@ on states of ~1e4 (tumour anti-angiogenesis), a mixed control-state inequality a
 (Rayleigh), state bounds on six states with two controls (container crane), a state
 constraint active on an arc (Van der Pol), a strongly nonlinear swing-up with two
 extremals (cart-pole), two bang-bang torques on coupled nonlinear dynamics under free final time
-(two-link arm), and three bang-bang torques whose obvious guess leads to a worse extremal
-(rigid-body reorientation).  :data:`APPLICATIONS` gives their reference optima and sources;
+(two-link arm), three bang-bang torques whose obvious guess leads to a worse extremal
+(rigid-body reorientation), and a Mayer yield whose smooth control meets its bound near the end
+(batch reactor).  :data:`APPLICATIONS` gives their reference optima and sources;
 they are merged into :data:`~octrans_textbook.suite.SUITE`.  The Alp rider (Betts), whose fixed
 meshes end in local minima, is here too but listed with the refinement cases
 (:data:`~octrans_textbook.suite.REFINEMENT_CASES`), and so are the hang glider, whose coarse
@@ -270,6 +271,36 @@ def hang_glider() -> oc.Problem:
     p.dynamics({x: vx, y: vy, vx: (-lift * vy_air - drag * vx) / (mass * speed),
                 vy: (lift * vx - drag * vy_air) / (mass * speed) - g})
     p.maximize(p.final(x))
+    return p
+
+
+@with_optimum("batch-reactor")
+def batch_reactor(u_max: float = 5.0) -> oc.Problem:
+    r"""A batch reactor with consecutive reactions A -> B -> C whose rates the temperature
+    control sets (Luus; Bachmann, Ochel et al., *Parallel multiple-shooting and collocation
+    optimization with OpenModelica*, Modelica Conference 2012)::
+
+        max  x2(1)
+        x1' = -(u + u^2 / 2) x1,   x2' = u x1,   x(0) = (1, 0),   0 <= u <= u_max = 5
+
+    The yield of B, a Mayer objective; the control rises smoothly from 0.74 and meets its upper
+    bound at t = 0.9499, where it stays: a junction with a control bound near the end, on
+    which Hermite-Simpson stays fourth order (measured 1.2e-5, 1.7e-7, 1.2e-8, 8.4e-10 at 50,
+    100, 200, 400 nodes).  With the default guess (``u`` at mid-bound) our SQP's trust box
+    collapsed on its infeasible first iterates and ended ``line_search_failed`` with the
+    trapezoidal rule and Hermite-Simpson until a failed line search in the smallest box led to
+    a restoration phase (``octrans.solvers.sqp.steps.StepComputer.restore_at_next``).
+    """
+    if not u_max > 0:
+        raise oc.DefinitionError(f"batch_reactor: u_max must be positive; got {u_max!r}")
+    p = oc.Problem("batch-reactor")
+    p.description = "consecutive reactions: a Mayer yield, a smooth control meeting its bound"
+    x1 = p.state("x1", initial=1.0)
+    x2 = p.state("x2", initial=0.0)
+    u = p.control("u", bounds=(0.0, u_max))
+    p.final_time(1.0)
+    p.dynamics({x1: -(u + u**2 / 2.0) * x1, x2: u * x1})
+    p.maximize(p.final(x2))
     return p
 
 
@@ -720,5 +751,16 @@ APPLICATIONS: dict[str, dict] = {
                   "above (Betts' value is 4.6e-8 above)",
         "digits": 10,
         "kind": "bang-bang-three-controls-local-extremal",
+    },
+    "batch-reactor": {
+        "factory": "octrans_textbook.applications:batch_reactor",
+        "reference": 0.57354505758,
+        "published": 0.57354505751,
+        "source": "Bachmann, Ochel et al. 2012 (OpenModelica's collocation, 1e5 intervals): "
+                  "0.57354505751; 11 digits by mesh refinement to 1e-10 with IPOPT tol 1e-12: "
+                  "Hermite-Simpson (11064 nodes) 0.57354505758, LGL and LG (226 and 199 points) "
+                  "agreeing to 1.4e-11",
+        "digits": 11,
+        "kind": "control-bound-junction-mayer",
     },
 }

@@ -149,9 +149,13 @@ class SQPRun:
             self.dropped_at = k
 
     def rejected(self, it: Iterate, step: Step) -> str | None:
-        """After a failed line search: None to retry in a smaller trust box, else the status."""
+        """After a failed line search: None to retry in a smaller trust box (or, in the smallest
+        box at an infeasible point, after a restoration phase), else the status."""
         if self.trust.shrink(step.norm):
             self.stats["trust_region_reductions"] += 1
+            return None
+        if self.steps.restore_at_next(it, self.s.tol):
+            self.trust.reset()
             return None
         return "acceptable" if it.kkt.max <= self.s.acceptable_tol else "line_search_failed"
 

@@ -111,6 +111,7 @@ class StepComputer:
         self.d_last = None
         self.skip_direct = False  # the last direct face step was rejected by the line search
         self.restorations = 0
+        self.restore_first = False  # the last line search failed in the smallest box, infeasible
         self.elastic_weight = ELASTIC_WEIGHT
         self.elastic_streak = 0
         self.hessian_time = 0.0
@@ -139,6 +140,12 @@ class StepComputer:
         if H is not None:
             H = barrier.with_hessian(H, it.z)
             data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
+        if self.restore_first:
+            self.restore_first = False
+            self.log("restoration phase: the line search failed in the smallest trust box")
+            outcome = self.restoration(it, barrier, t_start)
+            if outcome is not None:
+                return outcome
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
@@ -289,6 +296,15 @@ class StepComputer:
     @staticmethod
     def ymax(res: QPResult) -> float:
         return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
+
+    def restore_at_next(self, it: Iterate, tol: float) -> bool:
+        """Whether the next step starts with a restoration phase: after a line search that
+        failed in the smallest trust box at a point violating the constraints, while phases are
+        left.  (Luus' batch reactor, HS 50 nodes: the box shrank from 0.1 to 1e-6 over six
+        elastic steps whose linearisation the box made inconsistent, the violation 0.146
+        throughout, and the solve ended ``line_search_failed``.)"""
+        self.restore_first = self.ev.violation(it.g) > tol and self.restorations < MAX_RESTORATIONS
+        return self.restore_first
 
     # -- when the QP fails ------------------------------------------------------------------
     def restoration(self, it: Iterate, barrier: NoBarrier, t_start: float):

@@ -27,6 +27,10 @@ class TrustBox:
             if alpha < SHORT:
                 self.mu = min(self.mu * 10.0, MU_MAX)
 
+    def reset(self):
+        """The first radius and proximal weight again (after a restoration phase moved the point)."""
+        self.radius, self.mu = self.radius0, MU_START
+
     def shrink(self, dnorm: float) -> bool:
         """After a failed line search: a smaller model region to retry in; False at the smallest."""
         if self.radius <= RADIUS_MIN:
