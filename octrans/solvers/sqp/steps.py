@@ -140,12 +140,9 @@ class StepComputer:
         if H is not None:
             H = barrier.with_hessian(H, it.z)
             data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
-        if self.restore_first:
-            self.restore_first = False
-            self.log("restoration phase: the line search failed in the smallest trust box")
-            outcome = self.restoration(it, barrier, t_start)
-            if outcome is not None:
-                return outcome
+        pending = self.pending_restoration(it, barrier, t_start)
+        if pending is not None:
+            return pending
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
@@ -296,6 +293,17 @@ class StepComputer:
     @staticmethod
     def ymax(res: QPResult) -> float:
         return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
+
+    def pending_restoration(self, it: Iterate, barrier: NoBarrier, t_start: float):
+        """The restoration phase :meth:`restore_at_next` asked for: its :class:`Restored` point
+        or ``Stop``, or None (none asked for, or it did not reduce the violation)."""
+        if not self.restore_first:
+            return None
+        self.restore_first = False
+        self.log("restoration phase: the line search failed in the smallest trust box")
+        if barrier.on and self.s.fallback:  # as in compute: the plain SQP from the guess does better
+            return Stop("barrier_restoration")
+        return self.restoration(it, barrier, t_start)
 
     def restore_at_next(self, it: Iterate, tol: float) -> bool:
         """Whether the next step starts with a restoration phase: after a line search that
