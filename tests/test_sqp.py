@@ -1136,3 +1136,18 @@ def test_a_line_search_failed_in_the_smallest_box_at_an_infeasible_point_restore
     assert sol.stats["restoration_phases"] >= 1
     assert sol.objective == pytest.approx(ipopt.objective, rel=1e-8)
     assert relative_error("batch-reactor", sol.objective) < 1e-4
+
+
+def test_a_full_step_of_a_shifted_qp_is_extended_while_the_objective_keeps_falling():
+    """COPS' hanging chain with LG (40 x 5): after the restoration the reduced Hessian is
+    indefinite, the convexification's shift (4e-3) held every step near 0.1 and the SQP crept
+    for 280 iterations, each step accepted in full, to ``max_iterations`` 7.5e-8 above the
+    optimum.  Extended by doubling while the objective keeps falling at the Armijo rate it
+    converges (measured: 83 iterations) to the catenary's closed-form energy, which LG's
+    spectral accuracy reproduces on this mesh (measured 5e-13)."""
+    from octrans_textbook.suite import relative_error
+
+    sol = oc.solve(oc.problem("hanging-chain"), "lg", segments=40, degree=5, solver="sqp")
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.stats["step_expansions"] > 0
+    assert relative_error("hanging-chain", sol.objective) < 1e-9

@@ -24,6 +24,20 @@ GAMMA_THETA, GAMMA_F, S_THETA, S_F = 1e-5, 1e-5, 1.1, 2.3
 #: the filter's upper violation bound and its switching bound, from the violation at the start
 #: (W&B use 1e4 max(1, theta0); SQP steps are not damped by a barrier, so tighter: 10 max(0.1, theta0))
 THETA_MAX_FACTOR, THETA_MAX_FLOOR, THETA_MIN_FACTOR = 10.0, 0.1, 1e-4
+#: an accepted full step of a QP whose Hessian was shifted (so the shift, not the curvature, set its
+#: length) is extended by doubling, up to EXPAND_MAX times, while the objective keeps falling at the
+#: Armijo rate, the violation stays within the current one and the point within the bounds (the
+#: expansion phase of a line search, N&W Sec. 3.5, Alg. 3.5).  Measured on COPS' hanging chain,
+#: LG 40 x 5: with the reduced Hessian indefinite the shift (tau = 4e-3) held the steps near 0.1
+#: for 280 iterations, each accepted in full (max_iterations, 7.5e-8 above IPOPT's optimum);
+#: EXPAND_MAX 4, 8, 16: max_iterations, optimal in 83, optimal in 135 iterations.  The tumour
+#: problem (trapezoidal 200 nodes, singular arc) took 52, 51 and 140 ('optimal_inaccurate')
+#: iterations against 48 without expansion.
+EXPAND_MAX = 8.0
+#: ... and while each doubling gains at least this share of what the step had gained so far: on a
+#: quadratic ``f0 - g a + k a^2 / 2`` that stops before the line's minimiser ``g / k`` (at most
+#: 0.4 of it before the last doubling), so a step is not extended where the objective flattens
+EXPAND_GAIN = 0.5
 #: l1 penalty: nu >= |lam|_inf and the decrease condition of N&W Eq. 18.36 with rho = 0.5; a
 #: penalty above PENALTY_SLACK times what it needs comes back down by halves
 RHO_PENALTY, PENALTY_MARGIN, PENALTY_SLACK = 0.5, 1.1, 10.0
@@ -76,7 +90,10 @@ class FilterSearch:
             ft, gt = self.ev.values(zt)
             kind, tht = self.judge(theta, f, zt, ft, gt, alpha, gd, tol, barrier)
             if kind:
-                return self.accept(kind, theta, f, Trial(zt, ft, gt, alpha)), alpha_max
+                trial = Trial(zt, ft, gt, alpha)
+                if alpha == 1.0 and gd < 0 and step.modification.method == "shift" and not step.elastic:
+                    trial = self.expanded(it, step, trial, theta, f, gd, tol, barrier)
+                return self.accept(kind, theta, f, trial), alpha_max
             if alpha == alpha_max and not tried_soc and math.isfinite(tht) and tht >= theta and tht > 0:
                 tried_soc = True
                 trial = self.corrected(it, step, gt, theta, f, gd, tol, barrier)
@@ -85,6 +102,25 @@ class FilterSearch:
             self.stats["backtracks"] += 1
             alpha *= BACKTRACK
         return None, alpha_max
+
+    def expanded(self, it, step, trial: Trial, theta, f, gd, tol, barrier) -> Trial:
+        """``trial`` (the accepted full step) or the longest ``z + alpha d``, alpha doubled up to
+        EXPAND_MAX, that keeps improving on it (see EXPAND_MAX)."""
+        alpha = 1.0
+        while 2.0 * alpha <= EXPAND_MAX:
+            alpha *= 2.0
+            zt = it.z + alpha * step.d
+            if np.any(zt < self.ev.lbz) or np.any(zt > self.ev.ubz):
+                break
+            ft, gt = self.ev.values(zt)
+            kind, tht = self.judge(theta, f, zt, ft, gt, alpha, gd, tol, barrier)
+            gained = trial.f + barrier.value(trial.z) - (ft + barrier.value(zt))
+            if not (kind and gained >= EXPAND_GAIN * (f - trial.f - barrier.value(trial.z))
+                    and ft + barrier.value(zt) <= f + ETA * alpha * gd + tol and tht <= max(theta, self.theta_min)):
+                break
+            trial = Trial(zt, ft, gt, alpha)
+            self.stats["step_expansions"] += 1
+        return trial
 
     def corrected(self, it, step, gt, theta, f, gd, tol, barrier) -> Trial | None:
         soc = self.steps.correction(step, it.z, gt)

@@ -249,4 +249,4 @@ COUNTERS = ("qp_iterations", "warm_active_set_attempts", "warm_active_set_succes
             "polish_attempts", "backtracks",
             "second_order_corrections", "elastic_iterations", "hessian_modifications", "evaluations", "face_steps",
             "face_step_failures", "face_rejections", "face_start_rejections", "primal_face_steps",
-            "primal_face_step_failures", "resettled_qps")
+            "primal_face_step_failures", "resettled_qps", "step_expansions")
