@@ -131,6 +131,9 @@ class StepComputer:
 
     def compute(self, it: Iterate, barrier: NoBarrier, trust: TrustBox, t_start: float):
         """The step at ``it``: a :class:`Step`, a :class:`Restored` iterate or a :class:`Stop`."""
+        pending = self.pending_restoration(it, barrier, t_start)
+        if pending is not None:
+            return pending
         t = time.perf_counter()
         data = self.qp_data(it, barrier, trust)
         try:
@@ -140,9 +143,6 @@ class StepComputer:
         if H is not None:
             H = barrier.with_hessian(H, it.z)
             data.H = H + trust.mu * sp.identity(self.ev.n, format="csc")
-        pending = self.pending_restoration(it, barrier, t_start)
-        if pending is not None:
-            return pending
         direct = self.direct_face_step(data)
         if direct is not None:
             self.hessian_time += time.perf_counter() - t
@@ -308,7 +308,7 @@ class StepComputer:
     def restore_at_next(self, it: Iterate, tol: float) -> bool:
         """Whether the next step starts with a restoration phase: after a line search that
         failed in the smallest trust box at a point violating the constraints, while phases are
-        left.  (Luus' batch reactor, HS 50 nodes: the box shrank from 0.1 to 1e-6 over six
+        left.  (The batch reactor, HS 50 nodes: the box shrank from 0.1 to 1e-6 over six
         elastic steps whose linearisation the box made inconsistent, the violation 0.146
         throughout, and the solve ended ``line_search_failed``.)"""
         self.restore_first = self.ev.violation(it.g) > tol and self.restorations < MAX_RESTORATIONS
