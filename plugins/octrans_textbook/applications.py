@@ -277,14 +277,14 @@ def hang_glider() -> oc.Problem:
 @with_optimum("batch-reactor")
 def batch_reactor(u_max: float = 5.0) -> oc.Problem:
     r"""A batch reactor with consecutive reactions A -> B -> C whose rates the temperature
-    control sets (Luus; Bachmann, Ochel et al., *Parallel multiple-shooting and collocation
-    optimization with OpenModelica*, Modelica Conference 2012)::
+    control sets (the test case of Bachmann, Ochel et al., *Parallel multiple-shooting and
+    collocation optimization with OpenModelica*, Modelica Conference 2012)::
 
         max  x2(1)
         x1' = -(u + u^2 / 2) x1,   x2' = u x1,   x(0) = (1, 0),   0 <= u <= u_max = 5
 
     The yield of B, a Mayer objective; the control rises smoothly from 0.74 and meets its upper
-    bound at t = 0.9499, where it stays: a junction with a control bound near the end, on
+    bound at t = 0.9517 (HS, 2000 nodes), where it stays: a junction with a control bound near the end, on
     which Hermite-Simpson stays fourth order (measured 1.2e-5, 1.7e-7, 1.2e-8, 8.4e-10 at 50,
     100, 200, 400 nodes).  With the default guess (``u`` at mid-bound) our SQP's trust box
     collapsed on its infeasible first iterates and ended ``line_search_failed`` with the
@@ -344,7 +344,7 @@ def hanging_chain(length: float = 4.0) -> oc.Problem:
       quadrature samples at one or two points: discrete optima 6e-4 .. 9e-2 *below* the
       catenary (separated HS at 87-100 nodes, LGR and LGL at 10-20 segments of degree 5), or
       iterates that diverge (200 nodes, 40 segments).  The error estimate reports them
-      (5e2 .. 7e2), the refinement's next mesh does not converge from there, and the solve ends
+      (3e2 .. 7e2), the refinement's next mesh does not converge from there, and the solve ends
       ``optimal_inaccurate`` saying so.  A bound ``|u| <= 30`` keeps them finite but still below
       the optimum on 40 x 5 (LGR 1.7e-3, LGL 3.1e-4).  LG, the trapezoidal rule and compressed
       Hermite-Simpson found the catenary in every solve tried.
