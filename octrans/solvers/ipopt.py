@@ -191,21 +191,27 @@ class Ipopt(NLPSolver):
         share = first.stats["complementarity_gap"] / max(abs(first.f), GAP_FLOOR)
         if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given:
             return first
-        settings = {**self.settings, "tol": GAP_TOL}
-        if "max_wall_time" in settings:                 # the caller's limit covers both solves
-            spent = first.stats["solver_setup_time"] + first.stats["solve_time"]
-            settings["max_wall_time"] = max(float(settings["max_wall_time"]) - spent, 1e-3)
         warm = dataclasses.replace(nlp, z0=first.z, lam_g0=first.lam_g, lam_x0=first.lam_x, primal_from_solution=False)
-        second = Ipopt(**settings)._solve_once(warm)
+        second = self._solve_after(first, warm, tol=GAP_TOL)
         if second.status != Status.OPTIMAL:
             first.message += gap_advice(share) + f" (solving again at tol {GAP_TOL:g} ended {second.status.value})"
             return first
-        second.iterations += first.iterations
-        for key in ("solver_setup_time", "solve_time", "function_evaluation_time", "solver_internal_time"):
-            second.stats[key] += first.stats[key]
         now = second.stats["complementarity_gap"] / max(abs(second.f), GAP_FLOOR)
         second.message += (f"; solved again at tol {GAP_TOL:g} from its first answer, whose complementarity gap "
                            f"was {share:.1e} of |f| (now {now:.1e})")
+        return second
+
+    def _solve_after(self, first: NLPResult, nlp: NLP, **changes: Any) -> NLPResult:
+        """A second solve of ``nlp`` (with the settings ``changes``) within what ``first`` left of
+        the caller's ``max_wall_time``, its iterations and times counting both."""
+        settings = {**self.settings, **changes}
+        if "max_wall_time" in settings:
+            spent = first.stats["solver_setup_time"] + first.stats["solve_time"]
+            settings["max_wall_time"] = max(float(settings["max_wall_time"]) - spent, 1e-3)
+        second = Ipopt(**settings)._solve_once(nlp)
+        second.iterations += first.iterations
+        for key in ("solver_setup_time", "solve_time", "function_evaluation_time", "solver_internal_time"):
+            second.stats[key] += first.stats[key]
         return second
 
     def _from_escaped_guess(self, nlp: NLP, failed: NLPResult) -> NLPResult:
@@ -227,14 +233,7 @@ class Ipopt(NLPSolver):
                                "there to leave it by: give a guess= off the degenerate point (a control of 0 "
                                "where the dynamics' derivative in it vanishes, as sqrt(1 + u^2))")
             return failed
-        settings = dict(self.settings)
-        if "max_wall_time" in settings:                 # the caller's limit covers both solves
-            spent = failed.stats["solver_setup_time"] + failed.stats["solve_time"]
-            settings["max_wall_time"] = max(float(settings["max_wall_time"]) - spent, 1e-3)
-        second = Ipopt(**settings)._solve_once(dataclasses.replace(nlp, z0=escaped[0]))
-        second.iterations += failed.iterations
-        for key in ("solver_setup_time", "solve_time", "function_evaluation_time", "solver_internal_time"):
-            second.stats[key] += failed.stats[key]
+        second = self._solve_after(failed, dataclasses.replace(nlp, z0=escaped[0]))
         second.stats["degenerate_guess"] = True
         moved = float(np.max(np.abs(escaped[0] - z0), initial=0.0))
         second.message += (f"; {why}: the guess is degenerate (its linearised constraints are rank-deficient), "

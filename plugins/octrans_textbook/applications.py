@@ -289,7 +289,7 @@ def batch_reactor(u_max: float = 5.0) -> oc.Problem:
     100, 200, 400 nodes).  With the default guess (``u`` at mid-bound) our SQP's trust box
     collapsed on its infeasible first iterates and ended ``line_search_failed`` with the
     trapezoidal rule and Hermite-Simpson until a failed line search in the smallest box led to
-    a restoration phase (``octrans.solvers.sqp.steps.StepComputer.restore_at_next``).
+    a restoration phase (``octrans.solvers.sqp.steps.StepComputer.request_restoration``).
     """
     if not u_max > 0:
         raise oc.DefinitionError(f"batch_reactor: u_max must be positive; got {u_max!r}")

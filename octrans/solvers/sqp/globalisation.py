@@ -106,7 +106,7 @@ class FilterSearch:
     def expanded(self, it, step, trial: Trial, theta, f, gd, tol, barrier) -> Trial:
         """``trial`` (the accepted full step) or the longest ``z + alpha d``, alpha doubled up to
         EXPAND_MAX, that keeps improving on it (see EXPAND_MAX)."""
-        alpha = 1.0
+        alpha, phi = 1.0, trial.f + barrier.value(trial.z)   # phi: the (barrier) objective at trial
         while 2.0 * alpha <= EXPAND_MAX:
             alpha *= 2.0
             zt = it.z + alpha * step.d
@@ -114,11 +114,11 @@ class FilterSearch:
                 break
             ft, gt = self.ev.values(zt)
             kind, tht = self.judge(theta, f, zt, ft, gt, alpha, gd, tol, barrier)
-            gained = trial.f + barrier.value(trial.z) - (ft + barrier.value(zt))
-            if not (kind and gained >= EXPAND_GAIN * (f - trial.f - barrier.value(trial.z))
-                    and ft + barrier.value(zt) <= f + ETA * alpha * gd + tol and tht <= max(theta, self.theta_min)):
+            phi_t = ft + barrier.value(zt)
+            if not (kind and phi - phi_t >= EXPAND_GAIN * (f - phi) and phi_t <= f + ETA * alpha * gd + tol
+                    and tht <= max(theta, self.theta_min)):
                 break
-            trial = Trial(zt, ft, gt, alpha)
+            trial, phi = Trial(zt, ft, gt, alpha), phi_t
             self.stats["step_expansions"] += 1
         return trial
 

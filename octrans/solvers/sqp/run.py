@@ -154,7 +154,7 @@ class SQPRun:
         if self.trust.shrink(step.norm):
             self.stats["trust_region_reductions"] += 1
             return None
-        if self.steps.restore_at_next(it, self.s.tol):
+        if self.steps.request_restoration(it, self.s.tol):
             self.trust.reset()
             return None
         return "acceptable" if it.kkt.max <= self.s.acceptable_tol else "line_search_failed"

@@ -295,7 +295,7 @@ class StepComputer:
         return float(np.max(np.abs(res.y), initial=0.0)) if res.ok and np.all(np.isfinite(res.y)) else math.inf
 
     def pending_restoration(self, it: Iterate, barrier: NoBarrier, t_start: float):
-        """The restoration phase :meth:`restore_at_next` asked for: its :class:`Restored` point
+        """The restoration phase :meth:`request_restoration` asked for: its :class:`Restored` point
         or ``Stop``, or None (none asked for, or it did not reduce the violation)."""
         if not self.restore_first:
             return None
@@ -305,7 +305,7 @@ class StepComputer:
             return Stop("barrier_restoration")
         return self.restoration(it, barrier, t_start)
 
-    def restore_at_next(self, it: Iterate, tol: float) -> bool:
+    def request_restoration(self, it: Iterate, tol: float) -> bool:
         """Whether the next step starts with a restoration phase: after a line search that
         failed in the smallest trust box at a point violating the constraints, while phases are
         left.  (The batch reactor, HS 50 nodes: the box shrank from 0.1 to 1e-6 over six
