@@ -1,8 +1,10 @@
-"""Independent checks of a solution: propagation of the dynamics and every constraint.
+"""Independent checks of a solution: propagation of the dynamics, the objective and every constraint.
 
 The propagation is the paper's check ("propagated using ode45"), done with scipy's adaptive
 DOP853 (Hairer, Nørsett & Wanner, *Solving ODEs I*, Sec. II.10) at tight tolerances from the
-collocated initial state under the interpolated control.  The constraints -- path
+collocated initial state under the interpolated control.  The objective's integrals are
+integrated with it, so a quadrature that the solution exploits (a control spike the scheme
+samples at one point) is caught where the states agree.  The constraints -- path
 constraints, state and control bounds, initial and final values, boundary constraints -- are
 evaluated on a dense grid of the scheme's own interpolation, so a solution that satisfies
 them only at its nodes is caught.
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp, trapezoid
 from scipy.interpolate import BarycentricInterpolator
@@ -26,6 +29,8 @@ CONTROL_SAMPLES, CONTROL_AGREEMENT = 16, 1e-12
 #: default pass/fail tolerance of :func:`verify`: relative propagation error and scaled
 #: constraint violation (a solution within it is ``ok``)
 DEFAULT_TOLERANCE = 1e-3
+#: objectives smaller in magnitude are compared absolutely (:func:`relative_difference`)
+OBJECTIVE_FLOOR = 1e-8
 
 
 @dataclass(frozen=True)
@@ -43,10 +48,13 @@ class PropagationCheck:
 
     ``errors``: per-state max |propagated - collocated| over the nodes (user units);
     ``max_error``: the largest of those divided by each state's scale (a float);
+    ``objective``: the objective of the propagated trajectory (user sense; its integrals
+    integrated with the propagation); ``objective_error``: its difference from the solution's
+    objective relative to the larger of the two (:func:`relative_difference`);
     ``violations``: per constraint (path constraints, state and control bounds, initial and
     final values, boundary constraints) its worst :class:`Violation` on a dense grid of the
     scheme's own interpolation; ``constraint_violation``: the worst of them; ``ok``: the
-    propagation succeeded and both figures are within ``tolerance``.
+    propagation succeeded and all three figures are within ``tolerance``.
     """
 
     errors: dict[str, float]
@@ -57,13 +65,15 @@ class PropagationCheck:
     success: bool
     message: str
     nfev: int
+    objective: float = float("nan")
+    objective_error: float = 0.0
     violations: dict[str, Violation] = field(default_factory=dict)
     constraint_violation: float = 0.0
     tolerance: float = DEFAULT_TOLERANCE
 
     @property
     def ok(self) -> bool:
-        return bool(self.success and self.max_error <= self.tolerance and self.constraint_violation <= self.tolerance)
+        return bool(self.success and max(self.max_error, self.objective_error, self.constraint_violation) <= self.tolerance)
 
     @property
     def worst(self) -> tuple[str, Violation] | None:
@@ -74,7 +84,8 @@ class PropagationCheck:
         return name, self.violations[name]
 
     def summary(self) -> str:
-        line = f"propagation {self.max_error:.2e}, constraints {self.constraint_violation:.2e}"
+        line = (f"propagation {self.max_error:.2e}, objective {self.objective_error:.2e}, "
+                f"constraints {self.constraint_violation:.2e}")
         worst = self.worst
         if worst is not None and worst[1].value > 0:
             line += f" (worst: {worst[0]} at t={worst[1].t:.6g})"
@@ -82,7 +93,7 @@ class PropagationCheck:
 
     def __repr__(self) -> str:
         return (f"PropagationCheck(ok={self.ok}, max_error={self.max_error:.3e}, "
-                f"constraint_violation={self.constraint_violation:.3e}, success={self.success})")
+                f"objective_error={self.objective_error:.3e}, constraint_violation={self.constraint_violation:.3e}, success={self.success})")
 
 
 def verify(solution, problem=None, *, rtol: float = 1e-10, atol: float | None = None, method: str = "DOP853",
@@ -206,41 +217,67 @@ class IntervalControl:
         return u if self.lower is None else np.clip(u, self.lower, self.upper)
 
 
+def relative_difference(a: float, b: float) -> float:
+    """``|a - b|`` relative to the larger magnitude, absolute below OBJECTIVE_FLOOR."""
+    return abs(a - b) / max(abs(a), abs(b), OBJECTIVE_FLOOR)
+
+
+def _integrand_scale(solution, ocp, p: np.ndarray) -> np.ndarray:
+    """``int |L| dt`` of each integral by the trapezoidal rule on the solution's nodes (floored
+    at 1): the propagation's absolute tolerance on the integrals is ``rtol`` times it."""
+    if not ocp.nq:
+        return np.zeros(0)
+    T = np.asarray(solution.t, dtype=float)
+    X = np.vstack([solution.states[n] for n in ocp.state_names])
+    U = np.vstack([solution.controls[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, T.size))
+    L = np.asarray(ocp.L.map(T.size)(X, U, np.repeat(p[:, None], T.size, axis=1), T[None, :]))
+    return np.maximum(trapezoid(np.abs(L), T, axis=1), 1.0)
+
+
+def _rhs_with_integrands(ocp) -> NumericFunction:
+    """``(x, u, p, t) -> [f; L]``: the dynamics and the integrands, dense."""
+    x, u, p, t = (ca.SX.sym(n, ocp.f.size1_in(i)) for i, n in enumerate(("x", "u", "p", "t")))
+    return NumericFunction(ca.Function("f_and_l", [x, u, p, t], [ca.densify(ca.vertcat(ocp.f(x, u, p, t), ocp.L(x, u, p, t)))]))
+
+
 def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None = None,
               method: str = "DOP853") -> PropagationCheck:
-    """Integrate from the collocated initial state with the interpolated control."""
+    """Integrate from the collocated initial state with the interpolated control, the
+    objective's integrals with it; the objective is evaluated at the propagated final state."""
     ocp = problem.compile() if problem is not None else solution._ocp
     if ocp is None:
         raise ValueError("this solution was loaded from a file: pass problem=<the Problem> to verify()")
     if list(ocp.state_names) != list(solution.states):
         raise ValueError(f"problem states {ocp.state_names} do not match the solution's {list(solution.states)}")
+    nx = len(ocp.state_names)
     scales = np.asarray(ocp.x_scale, dtype=float)
     if atol is None:
         atol = rtol * scales
     p = np.array([solution.parameters[n] for n in ocp.parameter_names], dtype=float)
-    f = NumericFunction(ocp.f)
+    atol = np.concatenate([np.broadcast_to(np.asarray(atol, dtype=float), (nx,)), rtol * _integrand_scale(solution, ocp, p)])
+    f = _rhs_with_integrands(ocp)
     T = solution.t
     control = IntervalControl(solution)
 
-    def rhs(t, x):
-        return f(x, control(min(max(t, T[0]), T[-1])), p, t)[0]
+    def rhs(t, y):
+        return f(y[:nx], control(min(max(t, T[0]), T[-1])), p, t)[0]
 
     x0 = np.array([solution.states[n][0] for n in ocp.state_names])
     # integrate interval by interval so the control's kinks at the nodes are steps of the solver
-    ys, ok, msg, nfev = [x0], True, "", 0
-    x = x0
+    y = np.concatenate([x0, np.zeros(ocp.nq)])
+    ys, ok, msg, nfev = [y], True, "", 0
     for k in range(T.size - 1):
         if T[k + 1] == T[k]:  # a control jump (repeated node)
-            ys.append(x)
+            ys.append(y)
             continue
         control.enter(T[k], T[k + 1])
-        r = solve_ivp(rhs, (T[k], T[k + 1]), x, method=method, rtol=rtol, atol=atol)
+        r = solve_ivp(rhs, (T[k], T[k + 1]), y, method=method, rtol=rtol, atol=atol)
         nfev += r.nfev
         if not r.success:
             ok, msg = False, f"integration failed at t={T[k]:.6g}: {r.message}"
             break
-        x = r.y[:, -1]
-        ys.append(x)
+        y = r.y[:, -1]
+        ys.append(y)
     Y = np.array(ys).T
     if Y.shape[1] < T.size:
         Y = np.hstack([Y, np.full((Y.shape[0], T.size - Y.shape[1]), np.nan)])
@@ -249,8 +286,14 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
         e = float(np.nanmax(np.abs(Y[i] - solution.states[n]))) if ok else float("inf")
         errors[n] = e
         rel[n] = e / scales[i]
+    objective, objective_error = float("nan"), float("inf")
+    if ok:
+        J = ocp.J(x0, Y[:nx, -1], T[0], T[-1], p, Y[nx:, -1])
+        objective = float(solution.sense * float(J))
+        objective_error = relative_difference(objective, float(solution.objective))
     return PropagationCheck(
         errors=errors, relative_errors=rel, max_error=max(rel.values()), t=T.copy(),
         states={n: Y[i] for i, n in enumerate(ocp.state_names)}, success=ok,
         message=msg or f"propagated with {method}, rtol={rtol:g}", nfev=nfev,
+        objective=objective, objective_error=objective_error,
     )

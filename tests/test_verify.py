@@ -40,3 +40,39 @@ def test_propagation_control_is_the_dense_output_between_nodes():
     kinked.enter(0.0, 1.0)
     assert kinked.interpolant is None
     assert kinked(0.2)[0] == pytest.approx(0.3, abs=1e-15)
+
+
+def test_the_propagated_objective_is_feasible_and_converges_at_the_schemes_order():
+    """The LQ regulator (analytic optimum x0^2 tanh(T)/2, free final state): the objective of
+    the propagated trajectory is that of a feasible control, so never below the optimum, and
+    the trapezoidal rule's quadrature differs from it by O(h^2) (measured on 20 and 40 intervals)."""
+    from octrans_textbook import linear_quadratic, linear_quadratic_solution
+
+    best = linear_quadratic_solution(0.0)["objective"]
+    errors = []
+    for nodes in (21, 41):
+        check = oc.solve(linear_quadratic(), "trapezoidal", nodes=nodes).verify()
+        assert best <= check.objective <= best * (1 + 1e-3)
+        assert check.ok
+        errors.append(check.objective_error)
+    assert np.log2(errors[0] / errors[1]) > 1.8
+
+
+def test_verify_catches_an_objective_that_only_the_quadrature_sees():
+    """COPS' hanging chain with separated Hermite-Simpson on 50 nodes, started from the
+    catenary (LG's solution): the discrete optimum folds length into a spike of the control
+    (|u| > 100, the catenary's steepest slope is 18.3) that Simpson's rule samples at one
+    point, 1e-2 below the catenary's energy (closed form).  The states propagate, so only the
+    propagated objective -- not below the catenary's -- shows it."""
+    from octrans_textbook.applications import hanging_chain, hanging_chain_optimum
+
+    best = hanging_chain_optimum()
+    problem = hanging_chain()
+    sol = oc.solve(problem, "hermite-simpson-separated", nodes=50, guess=oc.solve(problem, "lg"))
+    assert sol.success and sol.objective < best * (1 - 1e-2)
+    assert np.abs(sol.controls["u"]).max() > 100
+    check = sol.verify()
+    assert check.max_error < check.tolerance and check.constraint_violation < check.tolerance
+    assert check.objective > best * (1 - check.max_error)
+    assert check.objective_error > 1e-2 and not check.ok
+    assert "objective" in check.summary()

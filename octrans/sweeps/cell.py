@@ -107,7 +107,7 @@ def _checks(problem, sol, verify: bool) -> dict[str, Any]:
     if sol.success and verify:
         try:
             check = sol.verify()
-            row.update(propagation_error=float(check.max_error),
+            row.update(propagation_error=float(check.max_error), objective_error=float(check.objective_error),
                        constraint_violation=float(check.constraint_violation), verified=bool(check.ok))
         except Exception as exc:  # noqa: BLE001
             row["verify_error"] = f"{type(exc).__name__}: {exc}"

@@ -29,7 +29,7 @@ from .grid import Cell
 
 #: columns that lead the table, in this order, when present (the cell's values come first)
 LEADING = ("status", "objective", "relative_error", "iterations", "points", "cell_time", "solve_time",
-           "propagation_error", "constraint_violation", "verified", "error_estimate", "meshes")
+           "propagation_error", "objective_error", "constraint_violation", "verified", "error_estimate", "meshes")
 #: columns left out of the Markdown table (they stay in results.csv and cells/*.json)
 MARKDOWN_HIDDEN = ("key", "host", "pid", "message", "traceback", "verify_error", "report_error", "transcribe_time",
                    "success", "warm_start",
