@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp, trapezoid
-from scipy.interpolate import BarycentricInterpolator
 
+from .nodes import barycentric_matrix, barycentric_weights
 from .sparse import NumericFunction
 
 #: points per mesh interval at which constraints are checked between the nodes
@@ -168,16 +168,27 @@ def constraint_violations(solution, ocp, per_interval: int = POINTS_PER_INTERVAL
     return out
 
 
+#: the control's sample points and the check points between them on [-1, 1]: Chebyshev points
+#: of the first kind (inside the interval: at a node the dense output may be the next
+#: interval's control), alternately samples and checks; and the samples' barycentric weights
+_CHEBYSHEV = -np.cos(np.pi * (np.arange(2 * CONTROL_SAMPLES - 1) + 0.5) / (2 * CONTROL_SAMPLES - 1))
+_SAMPLES, _CHECKS = _CHEBYSHEV[::2], _CHEBYSHEV[1::2]
+_WEIGHTS = barycentric_weights(_SAMPLES)
+_AT_CHECKS = barycentric_matrix(_SAMPLES, _CHECKS, _WEIGHTS)
+
+
 class IntervalControl:
     """The solution's control between two nodes, for the integrator's many calls.
 
     Within a mesh interval every built-in scheme's control interpolant is a polynomial (of the
     segment's degree at most), so it is sampled once per interval at CONTROL_SAMPLES Chebyshev
-    points (one call of the scheme's dense output) and evaluated by the barycentric formula.
+    points (one call of the scheme's dense output) and evaluated by the barycentric formula of
+    the second kind (Berrut & Trefethen 2004, eq. 4.2) on weights computed once for [-1, 1].
     The interpolant is checked at the Chebyshev points between them against the dense output;
     where it differs by more than CONTROL_AGREEMENT (a plugin scheme's control that is not
     polynomial there), the dense output is called at every point instead.  (Called at every
-    point it took 0.9 ms a call: 26 s for the propagation of catalyst mixing, LGR 40 x 5.)
+    point it took 0.9 ms a call: 26 s for the propagation of catalyst mixing, LGR 40 x 5;
+    scipy's ``BarycentricInterpolator`` took 64 us a call, the formula here a few.)
     """
 
     def __init__(self, solution):
@@ -189,31 +200,35 @@ class IntervalControl:
         clips = "u_lower" in self.dense
         self.lower = np.asarray(self.dense["u_lower"], dtype=float) if clips else None
         self.upper = np.asarray(self.dense["u_upper"], dtype=float) if clips else None
-        self.interpolant = None
+        self.interpolant = None  # the samples (nu x CONTROL_SAMPLES), or None: the dense output
+        self._centre, self._half = 0.0, 1.0
 
     def _dense(self, t: np.ndarray, data=None) -> np.ndarray:
         return self.scheme.dense_output(self.dense if data is None else data, np.asarray(t, dtype=float))[1]
 
     def enter(self, a: float, b: float):
         """Sample the interval ``[a, b]``."""
-        # Chebyshev points of the first kind (inside the interval: at a node the dense output may
-        # be the next interval's control), alternately samples and checks
-        n = 2 * CONTROL_SAMPLES - 1
-        cheb = 0.5 * (a + b) - 0.5 * (b - a) * np.cos(np.pi * (np.arange(n) + 0.5) / n)
-        samples, checks = cheb[::2], cheb[1::2]
-        U = self._dense(np.concatenate([samples, checks]), self.unclipped)
+        self._centre, self._half = 0.5 * (a + b), 0.5 * (b - a)
+        U = self._dense(self._centre + self._half * np.concatenate([_SAMPLES, _CHECKS]), self.unclipped)
         self.interpolant = None
         if U.shape[0] == 0:
             return
-        fit = BarycentricInterpolator(samples, U[:, :samples.size].T)
+        samples = U[:, :_SAMPLES.size]
         scale = max(float(np.max(np.abs(U), initial=0.0)), 1.0)
-        if np.max(np.abs(fit(checks).T - U[:, samples.size:]), initial=0.0) <= CONTROL_AGREEMENT * scale:
-            self.interpolant = fit
+        if np.max(np.abs(samples @ _AT_CHECKS.T - U[:, _SAMPLES.size:]), initial=0.0) <= CONTROL_AGREEMENT * scale:
+            self.interpolant = samples
+
+    def _interpolate(self, t: float) -> np.ndarray:
+        d = (t - self._centre) / self._half - _SAMPLES
+        if not d.all():  # at a sample
+            return self.interpolant[:, int(np.argmin(np.abs(d)))].copy()
+        q = _WEIGHTS / d
+        return self.interpolant @ q / q.sum()
 
     def __call__(self, t: float) -> np.ndarray:
         if self.interpolant is None:
             return self._dense(np.array([t]))[:, 0]
-        u = self.interpolant(t)
+        u = self._interpolate(t)
         return u if self.lower is None else np.clip(u, self.lower, self.upper)
 
 
