@@ -85,6 +85,11 @@ class KernelLog:
 
 _current: contextvars.ContextVar[KernelLog | None] = contextvars.ContextVar("octrans_kernels", default=None)
 _loaded: dict[Path, ca.Function] = {}
+#: the loaded kernels by a hash of the CasADi function's serialisation and the build settings:
+#: a kernel met again in this process (the next mesh of a refinement, the next solve of a
+#: sweep) skips the code generation that names its cache file (the librating tether's three
+#: kernels: 120 ms a solve, their serialisations 42 ms)
+_by_function: dict[str, ca.Function] = {}
 _warned: set[str] = set()
 
 
@@ -176,6 +181,16 @@ def _notice(log: KernelLog, note: str) -> None:
 
 def _load_or_build(fn: ca.Function, cc: str, log: KernelLog, reverse: bool = False) -> ca.Function:
     flags = (*(LARGE_FLAGS if fn.n_instructions() > LARGE_KERNEL else SMALL_FLAGS), *_COMMON_FLAGS)
+    key = hashlib.sha256("\0".join([fn.serialize(), str(reverse), cc, *flags, str(cache_dir())]).encode()).hexdigest()
+    if key in _by_function:
+        log.from_cache += 1
+        return _by_function[key]
+    _by_function[key] = loaded = _generate_and_load(fn, cc, log, reverse, flags)
+    return loaded
+
+
+def _generate_and_load(fn: ca.Function, cc: str, log: KernelLog, reverse: bool, flags: tuple[str, ...]) -> ca.Function:
+    """Generate ``fn``'s C code, and load its shared object from the cache or build it there."""
     name = fn.name()
     gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     gen.add(fn)
