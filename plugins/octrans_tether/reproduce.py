@@ -59,12 +59,29 @@ def case_report(problem, sol, paper: dict) -> dict:
         "paper_hamiltonian_variation": paper["hamiltonian_variation"],
         "costate_a_tf": sol.costates["a"][-1],
         "propagation_error": check.max_error,
+        "propagation_worst_state": max(check.relative_errors, key=check.relative_errors.get),
         "constraint_violation": check.constraint_violation,
         "verified": check.ok,
+        "objective_error": check.objective_error,
+        "verify_tolerance": check.tolerance,
         "propagated_delta_a_km": delta_a_prop,
         "share_at_bound": report["share_at_bound"],
         "mean_current_A": report["mean_current_A"],
     }
+
+
+def verify_notes(rows: list[tuple[str, dict]], nodes: int) -> list[str]:
+    """What a failed ``verify()`` in the table means, case by case, and what to run instead."""
+    failed = [(label, r) for label, r in rows if not r["verified"]]
+    if not failed:
+        return []
+    notes = [f"verify FAILED for {label}: propagation {r['propagation_error']:.2e} (state {r['propagation_worst_state']}), "
+             f"objective {r['objective_error']:.1e}, constraints {r['constraint_violation']:.1e}, against the tolerance "
+             f"{r['verify_tolerance']:g}; Δa propagated {r['propagated_delta_a_km']:+.2f} km, collocated "
+             f"{r['delta_a_km']:+.2f} km" for label, r in failed]
+    notes.append(f"  {nodes} uniform nodes do not resolve these trajectories to verify()'s tolerance: "
+                 "--refine 800 1600 shows the discretisation error, --tolerance 1e-5 refines each case (docs/tether.md)")
+    return [*notes, ""]
 
 
 def format_table(rows: list[tuple[str, dict]]) -> str:
@@ -213,7 +230,8 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
     tolerance_table = tolerance_study(starts, tolerance, out, solver=solver, solver_options=solver_options,
                                       max_mesh_iterations=max_mesh_iterations) if tolerance else ""
 
-    text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, ""]
+    notes = verify_notes(rows, nodes)
+    text = [f"# octrans reproduce: electrodynamic tether, field_radius={field_radius!r}", "", table, "", *notes]
     if refine_table:
         text += ["## Discretisation study (warm-started refinements)", "", refine_table, ""]
     if tolerance_table:
@@ -221,6 +239,8 @@ def reproduce(out: str | Path = "octrans-output/reproduce", nodes: int = 400, fi
     (out / "table.md").write_text("\n".join(text))
     print()
     print(table)
+    for note in notes:
+        print(note)
     for extra in (refine_table, tolerance_table):
         if extra:
             print()
