@@ -29,8 +29,6 @@ CONTROL_SAMPLES, CONTROL_AGREEMENT = 16, 1e-12
 #: default pass/fail tolerance of :func:`verify`: relative propagation error and scaled
 #: constraint violation (a solution within it is ``ok``)
 DEFAULT_TOLERANCE = 1e-3
-#: objectives smaller in magnitude are compared absolutely (:func:`relative_difference`)
-OBJECTIVE_FLOOR = 1e-8
 
 
 @dataclass(frozen=True)
@@ -50,7 +48,7 @@ class PropagationCheck:
     ``max_error``: the largest of those divided by each state's scale (a float);
     ``objective``: the objective of the propagated trajectory (user sense; its integrals
     integrated with the propagation); ``objective_error``: its difference from the solution's
-    objective relative to the larger of the two (:func:`relative_difference`);
+    objective relative to the objective's scale (:func:`objective_scale`);
     ``violations``: per constraint (path constraints, state and control bounds, initial and
     final values, boundary constraints) its worst :class:`Violation` on a dense grid of the
     scheme's own interpolation; ``constraint_violation``: the worst of them; ``ok``: the
@@ -232,21 +230,37 @@ class IntervalControl:
         return u if self.lower is None else np.clip(u, self.lower, self.upper)
 
 
-def relative_difference(a: float, b: float) -> float:
-    """``|a - b|`` relative to the larger magnitude, absolute below OBJECTIVE_FLOOR."""
-    return abs(a - b) / max(abs(a), abs(b), OBJECTIVE_FLOOR)
+def objective_scale(ocp, x0, xf, t0, tf, p, q, x_scale, q_scale) -> float:
+    """The scale an objective error is relative to: the larger of ``|J|`` and its first-order
+    change when each end state and integral moves by its scale,
+    ``sum_i |dJ/dx0_i| s_i + |dJ/dxf_i| s_i + sum_j |dJ/dq_j| S_j``, so that a Mayer objective is
+    judged as its states are (``J = x3(tf)`` near 0: by ``x3``'s scale) and an integral by the
+    integral of its integrand's magnitude ``S_j``."""
+    J, dJ0, dJf, dJq = _objective_gradient(ocp)(x0, xf, t0, tf, p, q)
+    spread = (np.abs(np.asarray(dJ0).ravel()) @ x_scale + np.abs(np.asarray(dJf).ravel()) @ x_scale
+              + np.abs(np.asarray(dJq).ravel()) @ q_scale)
+    return float(max(abs(float(J)), spread))
 
 
-def _integrand_scale(solution, ocp, p: np.ndarray) -> np.ndarray:
-    """``int |L| dt`` of each integral by the trapezoidal rule on the solution's nodes (floored
-    at 1): the propagation's absolute tolerance on the integrals is ``rtol`` times it."""
+def _objective_gradient(ocp) -> ca.Function:
+    """``(x0, xf, t0, tf, p, q) -> (J, dJ/dx0, dJ/dxf, dJ/dq)`` of the problem's objective."""
+    args = [ca.SX.sym(ocp.J.name_in(i), ocp.J.sparsity_in(i)) for i in range(6)]
+    J = ocp.J(*args)
+    x0, xf, q = args[0], args[1], args[5]
+    return ca.Function("objective_gradient", args, [J, ca.gradient(J, x0), ca.gradient(J, xf), ca.gradient(J, q)])
+
+
+def _integrand_magnitude(solution, ocp, p: np.ndarray) -> np.ndarray:
+    """``int |L| dt`` of each integral by the trapezoidal rule on the solution's nodes: the
+    integral's scale (:func:`objective_scale`; the propagation's absolute tolerance on it is
+    ``rtol`` times it, floored at 1)."""
     if not ocp.nq:
         return np.zeros(0)
     T = np.asarray(solution.t, dtype=float)
     X = np.vstack([solution.states[n] for n in ocp.state_names])
     U = np.vstack([solution.controls[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, T.size))
     L = np.asarray(ocp.L.map(T.size)(X, U, np.repeat(p[:, None], T.size, axis=1), T[None, :]))
-    return np.maximum(trapezoid(np.abs(L), T, axis=1), 1.0)
+    return trapezoid(np.abs(L), T, axis=1)
 
 
 def _rhs_with_integrands(ocp) -> NumericFunction:
@@ -269,7 +283,8 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     if atol is None:
         atol = rtol * scales
     p = np.array([solution.parameters[n] for n in ocp.parameter_names], dtype=float)
-    atol = np.concatenate([np.broadcast_to(np.asarray(atol, dtype=float), (nx,)), rtol * _integrand_scale(solution, ocp, p)])
+    q_scale = _integrand_magnitude(solution, ocp, p)
+    atol = np.concatenate([np.broadcast_to(np.asarray(atol, dtype=float), (nx,)), rtol * np.maximum(q_scale, 1.0)])
     f = _rhs_with_integrands(ocp)
     T = solution.t
     control = IntervalControl(solution)
@@ -303,9 +318,12 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
         rel[n] = e / scales[i]
     objective, objective_error = float("nan"), float("inf")
     if ok:
-        J = ocp.J(x0, Y[:nx, -1], T[0], T[-1], p, Y[nx:, -1])
-        objective = float(solution.sense * float(J))
-        objective_error = relative_difference(objective, float(solution.objective))
+        xf, q = Y[:nx, -1], Y[nx:, -1]
+        objective = float(solution.sense * float(ocp.J(x0, xf, T[0], T[-1], p, q)))
+        difference = abs(objective - float(solution.objective))
+        objective_error = difference and difference / max(
+            abs(float(solution.objective)), objective_scale(ocp, x0, xf, T[0], T[-1], p, q, scales, q_scale),
+            np.finfo(float).tiny)
     return PropagationCheck(
         errors=errors, relative_errors=rel, max_error=max(rel.values()), t=T.copy(),
         states={n: Y[i] for i, n in enumerate(ocp.state_names)}, success=ok,

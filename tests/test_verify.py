@@ -76,3 +76,24 @@ def test_verify_catches_an_objective_that_only_the_quadrature_sees():
     assert check.objective > best * (1 - check.max_error)
     assert check.objective_error > 1e-2 and not check.ok
     assert "objective" in check.summary()
+
+
+def test_an_objective_near_zero_is_judged_by_the_scale_of_what_it_is_made_of():
+    """Aly & Chan's totally singular problem (1973): ``min x3(pi/2)``, ``x1' = x2``, ``x2' = u``,
+    ``x3' = (x2^2 - x1^2)/2``, ``|u| <= 1``: ``u = -sin t`` gives ``x3(pi/2) = sin(pi)/4 = 0``,
+    the optimum.  Hermite-Simpson on 50 nodes lands within 1e-8 of it; its objective and the
+    propagated one differ by about x3's propagation error, far below 1 as a fraction of ``|J|``
+    would make it: the objective is judged by the scale of x3."""
+    p = oc.Problem("aly-chan")
+    x1, x2, x3 = (p.state(n, initial=v) for n, v in (("x1", 0.0), ("x2", 1.0), ("x3", 0.0)))
+    u = p.control("u", bounds=(-1.0, 1.0))
+    p.final_time(np.pi / 2)
+    p.dynamics({x1: x2, x2: u, x3: 0.5 * (x2**2 - x1**2)})
+    p.minimize(p.final(x3))
+    sol = oc.solve(p, "hermite-simpson", nodes=50)
+    assert abs(sol.objective) < 1e-8
+    np.testing.assert_allclose(sol.controls["u"], -np.sin(sol.t), atol=1e-2)
+    check = sol.verify()
+    assert abs(check.objective - sol.objective) > 0.5 * abs(sol.objective)  # relative to |J|: order 1
+    assert check.objective_error < 10 * check.relative_errors["x3"] + 1e-12
+    assert check.ok
