@@ -53,7 +53,7 @@ def cmd_solve(args) -> int:
         mesh["segments"] = args.segments
     if args.degree is not None:
         mesh["degree"] = args.degree
-    print(f"solving {args.problem} with {args.transcription} {mesh or ''} and {args.solver} ...", flush=True)
+    print(f"solving {args.problem} with {args.transcription}{f' {mesh}' if mesh else ''} and {args.solver} ...", flush=True)
     if args.tolerance is not None:
         mesh.update(tolerance=args.tolerance, max_mesh_iterations=args.max_mesh_iterations, max_nodes=args.max_nodes)
     if args.free_switches:
@@ -71,7 +71,10 @@ def cmd_solve(args) -> int:
         print()
     print(sol.summary())
     if sol.success:
-        print(f"verify         {sol.verify().summary()}")
+        check = sol.verify()
+        print(f"verify         {check.summary()}")
+        if not check.ok:
+            print(f"               {_verify_advice(sol)}")
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -90,6 +93,15 @@ def cmd_solve(args) -> int:
             plot_refinement(sol, path)
             print(f"wrote {path}")
     return 0 if sol.success else 1
+
+
+def _verify_advice(sol) -> str:
+    """What a failed ``verify()`` of a solved problem means, and what to run instead."""
+    if not sol.mesh_history:
+        return ("the solver's optimum is not a trajectory of the problem to that tolerance on this mesh: "
+                "refine it (--tolerance 1e-6), or try another --transcription")
+    return ("the refined mesh's error estimate did not see this: check the mesh table above, tighten "
+            "--tolerance, or try another --transcription")
 
 
 def mesh_table(sol) -> str:

@@ -62,6 +62,19 @@ def test_cli_solve_brachistochrone(tmp_path):
     assert sol.tf == pytest.approx(1.8016031224530813, rel=1e-5)
 
 
+def test_cli_solve_says_what_a_failed_verify_means():
+    """COPS' hanging chain with LGR on its default mesh: IPOPT's optimum is below the catenary's
+    energy (closed form), a spike of the unbounded control; the summary says verify failed and
+    what to run."""
+    from octrans_textbook.applications import hanging_chain_optimum
+
+    r = _run("solve", "hanging-chain", "-t", "lgr", "-q")
+    assert r.returncode == 0, r.stderr
+    objective = float(next(line.split()[1] for line in r.stdout.splitlines() if line.startswith("objective")))
+    assert objective < hanging_chain_optimum() * (1 - 1e-2)
+    assert "verify         FAILED" in r.stdout and "refine it (--tolerance" in r.stdout
+
+
 def test_cli_reports_errors_cleanly():
     r = _run("solve", "nope")
     assert r.returncode == 2
