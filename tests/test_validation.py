@@ -180,3 +180,16 @@ def test_failed_solve_returns_status_and_advice():
     assert "check" in sol.message
     with pytest.raises(oc.SolveError):
         oc.solve(p, "trapezoidal", nodes=20, raise_on_failure=True)
+
+
+def test_a_misspelt_name_gets_the_closest_one_suggested():
+    """Problems, transcriptions and solver options, IPOPT's own included (its common options)."""
+    with pytest.raises(oc.UnknownNameError, match=r"did you mean 'brachistochrone'\?"):
+        oc.problem("brachistochrne")
+    with pytest.raises(oc.UnknownNameError, match=r"did you mean 'hermite-simpson'\?"):
+        oc.solve(oc.problem("brachistochrone"), "hermite-simson")
+    with pytest.raises(oc.UnknownNameError, match=r"did you mean 'mu_strategy'\?"):
+        oc.solve(oc.problem("brachistochrone"), solver_options={"mu_stratgy": "adaptive"})
+    with pytest.raises(oc.UnknownNameError) as err:
+        oc.solve(oc.problem("brachistochrone"), solver="snopt")  # not a misspelt "ipopt"
+    assert "did you mean" not in str(err.value)

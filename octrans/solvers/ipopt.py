@@ -50,6 +50,18 @@ WARM_START_OPTIONS = {
     "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6,
 }
 
+#: IPOPT options a misspelt one is compared with for a "did you mean" (IPOPT's documentation,
+#: "Ipopt Options": termination, barrier, initialisation, linear solver, output, warm start)
+COMMON_IPOPT_OPTIONS = (
+    "tol", "max_iter", "max_wall_time", "max_cpu_time", "acceptable_tol", "acceptable_iter",
+    "constr_viol_tol", "dual_inf_tol", "compl_inf_tol", "mu_strategy", "mu_init", "mu_oracle",
+    "mu_target", "nlp_scaling_method", "obj_scaling_factor", "bound_push", "bound_frac",
+    "bound_relax_factor", "linear_solver", "mumps_mem_percent", "mumps_pivtol", "print_level",
+    "print_timing_statistics", "hessian_approximation", "limited_memory_max_history",
+    "warm_start_init_point", "warm_start_bound_push", "warm_start_mult_bound_push",
+    "derivative_test", "honor_original_bounds", "fixed_variable_treatment", "expect_infeasible_problem",
+)
+
 #: the tightest ``tol`` :meth:`Ipopt.tightened` asks for (near double precision on scaled KKT
 #: residuals)
 MIN_TOL = 1e-14
@@ -174,7 +186,8 @@ class Ipopt(NLPSolver):
             if "No such IPOPT option" in msg:
                 bad = msg.rsplit(":", 1)[-1].strip()
                 raise UnknownNameError("option for solver 'ipopt'", bad,
-                                       ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"]) from None
+                                       ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"],
+                                       known=COMMON_IPOPT_OPTIONS) from None
             if "Invalid option" in msg or "Unknown option" in msg or "not recognized" in msg:
                 raise UnknownNameError("option for solver 'ipopt'", msg.splitlines()[-1][:200],
                                        ["verbose", "tol", "max_iter", "casadi", "<any IPOPT option>"]) from None
