@@ -286,31 +286,14 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     q_scale = _integrand_magnitude(solution, ocp, p)
     atol = np.concatenate([np.broadcast_to(np.asarray(atol, dtype=float), (nx,)), rtol * np.maximum(q_scale, 1.0)])
     f = _rhs_with_integrands(ocp)
-    T = solution.t
+    T = np.asarray(solution.t, dtype=float)
     control = IntervalControl(solution)
 
     def rhs(t, y):
         return f(y[:nx], control(min(max(t, T[0]), T[-1])), p, t)[0]
 
     x0 = np.array([solution.states[n][0] for n in ocp.state_names])
-    # integrate interval by interval so the control's kinks at the nodes are steps of the solver
-    y = np.concatenate([x0, np.zeros(ocp.nq)])
-    ys, ok, msg, nfev = [y], True, "", 0
-    for k in range(T.size - 1):
-        if T[k + 1] == T[k]:  # a control jump (repeated node)
-            ys.append(y)
-            continue
-        control.enter(T[k], T[k + 1])
-        r = solve_ivp(rhs, (T[k], T[k + 1]), y, method=method, rtol=rtol, atol=atol)
-        nfev += r.nfev
-        if not r.success:
-            ok, msg = False, f"integration failed at t={T[k]:.6g}: {r.message}"
-            break
-        y = r.y[:, -1]
-        ys.append(y)
-    Y = np.array(ys).T
-    if Y.shape[1] < T.size:
-        Y = np.hstack([Y, np.full((Y.shape[0], T.size - Y.shape[1]), np.nan)])
+    Y, ok, msg, nfev = _integrate(rhs, control, T, np.concatenate([x0, np.zeros(ocp.nq)]), method, rtol, atol)
     errors, rel = {}, {}
     for i, n in enumerate(ocp.state_names):
         e = float(np.nanmax(np.abs(Y[i] - solution.states[n]))) if ok else float("inf")
@@ -330,3 +313,26 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
         message=msg or f"propagated with {method}, rtol={rtol:g}", nfev=nfev,
         objective=objective, objective_error=objective_error,
     )
+
+
+def _integrate(rhs, control: IntervalControl, T: np.ndarray, y0: np.ndarray, method: str, rtol: float, atol):
+    """``y' = rhs(t, y)`` from ``y0`` over the nodes ``T``, interval by interval so that the
+    control's kinks at the nodes are steps of the solver: ``(Y at the nodes (NaN after a
+    failure), ok, message, evaluations)``."""
+    y, ys, ok, msg, nfev = y0, [y0], True, "", 0
+    for k in range(T.size - 1):
+        if T[k + 1] == T[k]:  # a control jump (repeated node)
+            ys.append(y)
+            continue
+        control.enter(T[k], T[k + 1])
+        r = solve_ivp(rhs, (T[k], T[k + 1]), y, method=method, rtol=rtol, atol=atol)
+        nfev += r.nfev
+        if not r.success:
+            ok, msg = False, f"integration failed at t={T[k]:.6g}: {r.message}"
+            break
+        y = r.y[:, -1]
+        ys.append(y)
+    Y = np.array(ys).T
+    if Y.shape[1] < T.size:
+        Y = np.hstack([Y, np.full((Y.shape[0], T.size - Y.shape[1]), np.nan)])
+    return Y, ok, msg, nfev
