@@ -1,9 +1,9 @@
 """IPOPT's options on the long tether transfer, one line per setting (docs/performance.md).
 
-``python benchmarks/ipopt_options.py [NODES] [FINAL_TIME]`` (default 2000 nodes, τ_f = 1000,
-rigid boost, compiled kernels) prints iterations, wall time and Δa for each setting of
-:data:`SETTINGS`; ``--sequence 1000,4000`` instead solves the meshes in turn, each warm-started
-from the last.
+``python benchmarks/ipopt_options.py [NODES] [FINAL_TIME] [--librations] [--deboost]`` (default
+2000 nodes, τ_f = 1000, rigid boost, compiled kernels) prints iterations, wall time and Δa for
+each setting of :data:`SETTINGS`; ``--sequence 1000,4000`` instead solves the meshes in turn,
+each warm-started from the last; ``--settings I,J`` runs only those of :data:`SETTINGS`.
 """
 import sys
 import time
@@ -18,6 +18,8 @@ SETTINGS = [
     {"mu_linear_decrease_factor": 0.1},
     {"mu_strategy": "adaptive"},
     {"mu_strategy": "adaptive", "mu_oracle": "probing"},
+    {"mu_strategy": "adaptive", "adaptive_mu_globalization": "never-monotone-mode"},
+    {"mu_superlinear_decrease_power": 1.2},
 ]
 
 
@@ -30,19 +32,28 @@ def run(problem, meshes, options) -> str:
             f"iterations {'+'.join(map(str, its)):>10s} wall {time.perf_counter() - t0:7.1f} s")
 
 
+def _take(argv, flag):
+    """The value after ``flag`` in ``argv`` (or None) and ``argv`` without both."""
+    if flag not in argv:
+        return None, argv
+    i = argv.index(flag)
+    return argv[i + 1], argv[:i] + argv[i + 2:]
+
+
 def main(argv):
-    sequence = None
-    if "--sequence" in argv:
-        i = argv.index("--sequence")
-        sequence = [int(n) for n in argv[i + 1].split(",")]
-        argv = argv[:i] + argv[i + 2:]
+    sequence, argv = _take(argv, "--sequence")
+    chosen, argv = _take(argv, "--settings")
+    librations, deboost = "--librations" in argv, "--deboost" in argv
+    argv = [a for a in argv if a not in ("--librations", "--deboost")]
     nodes = int(argv[0]) if argv else 2000
     final_time = float(argv[1]) if len(argv) > 1 else 1000.0
-    problem = oc.problem("tether", maneuver="boost", librations=False, final_time=final_time)
+    problem = oc.problem("tether", maneuver="deboost" if deboost else "boost", librations=librations,
+                         final_time=final_time)
     if sequence:
-        print(run(problem, sequence, {}), flush=True)
+        print(run(problem, [int(n) for n in sequence.split(",")], {}), flush=True)
         return
-    for options in SETTINGS:
+    settings = [SETTINGS[int(i)] for i in chosen.split(",")] if chosen else SETTINGS
+    for options in settings:
         print(run(problem, [nodes], options), flush=True)
 
 
