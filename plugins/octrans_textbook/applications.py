@@ -349,6 +349,13 @@ def hanging_chain(length: float = 4.0) -> oc.Problem:
       ``optimal_inaccurate`` saying so.  A bound ``|u| <= 30`` keeps them finite but still below
       the optimum on 40 x 5 (LGR 1.7e-3, LGL 3.1e-4).  LG, the trapezoidal rule and compressed
       Hermite-Simpson found the catenary in every solve tried.
+    - The spikes are not a matter of the guess alone (session 26): from LG's catenary, separated
+      HS on 50 nodes still goes to one (1.7e-2 below, its states propagating to 6e-4, so only
+      ``verify()``'s objective check fails it), and LGR on 10 x 5 to ``max_iterations``; at 40 x 5
+      LGR and LGL stay on the catenary from it (a local minimum there), but not from the
+      trapezoidal rule's 50-node answer (7.7e-4 off), from which LGR's discrete objective
+      falls without bound (max_iterations, 4e2 below).  Separated HS refined from that answer
+      (``guess=``) reaches the catenary, 1.2e-11 off on 763 nodes.
     """
     if not length > math.sqrt(5.0):  # longer than the chord from (0, 1) to (1, 3)
         raise oc.DefinitionError(f"hanging_chain: length must exceed the chord sqrt(5) = 2.236; got {length!r}")
