@@ -97,3 +97,19 @@ def test_an_objective_near_zero_is_judged_by_the_scale_of_what_it_is_made_of():
     assert abs(check.objective - sol.objective) > 0.5 * abs(sol.objective)  # relative to |J|: order 1
     assert check.objective_error < 10 * check.relative_errors["x3"] + 1e-12
     assert check.ok
+
+
+def test_separated_hermite_simpson_controls_stay_within_their_bounds_between_the_nodes():
+    """The rest-to-rest double integrator (t_f = 2, one switch at t = 1; Bryson & Ho 1975, Sec.
+    7.2) refined with separated Hermite-Simpson: at the switch's repeated node the control is
+    undetermined (the switching function vanishes there) and IPOPT leaves it near 0, so the
+    quadratic through 1, 1, 0 on the interval before it peaks at 1.125 -- outside |u| <= 1.
+    Clipped to the bounds, the dense output holds them, and the refinement (whose estimate sees
+    the clipped control's mismatch) ends on a mesh that verify() passes."""
+    problem = oc.problem("double-integrator")
+    sol = oc.solve(problem, "hermite-simpson-separated", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL and abs(sol.tf - 2.0) < 1e-6
+    t = np.linspace(0.0, sol.tf, 20001)
+    assert np.abs(sol.interpolate(t)["u"]).max() <= 1.0
+    check = sol.verify()
+    assert check.constraint_violation == 0.0 and check.ok

@@ -48,7 +48,8 @@ class HermiteSimpsonSeparated(LocalCollocation):
 
     Rows per interval: the Hermite interpolation condition
     ``x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0`` and Simpson's defect.
-    Dense output: cubic Hermite states, controls quadratic through ``u_k, u_m, u_{k+1}``.
+    Dense output: cubic Hermite states, controls quadratic through ``u_k, u_m, u_{k+1}``, clipped
+    to the control bounds (``u_lower``/``u_upper``, as the pseudospectral schemes' are).
     """
 
     name = "hermite-simpson-separated"
@@ -75,4 +76,6 @@ class HermiteSimpsonSeparated(LocalCollocation):
         k = interval_index(T, t)
         s = (t - T[k]) / (T[k + 1] - T[k])
         u = U[:, k] * (2 * s - 1) * (s - 1) + Um[:, k] * 4 * s * (1 - s) + U[:, k + 1] * s * (2 * s - 1)
+        if "u_lower" in data and u.shape[0]:
+            u = np.clip(u, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
         return hermite_cubic(data, t), u
