@@ -71,10 +71,7 @@ def cmd_solve(args) -> int:
         print()
     print(sol.summary())
     if sol.success:
-        check = sol.verify()
-        print(f"verify         {check.summary()}")
-        if not check.ok:
-            print(f"               {_verify_advice(sol)}")
+        _print_verify(sol)
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -95,13 +92,18 @@ def cmd_solve(args) -> int:
     return 0 if sol.success else 1
 
 
-def _verify_advice(sol) -> str:
-    """What a failed ``verify()`` of a solved problem means, and what to run instead."""
+def _print_verify(sol) -> None:
+    """``sol.verify()``'s summary, and after a failure what it means and what to run instead."""
+    check = sol.verify()
+    print(f"verify         {check.summary()}")
+    if check.ok:
+        return
     if not sol.mesh_history:
-        return ("the solver's optimum is not a trajectory of the problem to that tolerance on this mesh: "
-                "refine it (--tolerance 1e-6), or try another --transcription")
-    return ("the refined mesh's error estimate did not see this: check the mesh table above, tighten "
-            "--tolerance, or try another --transcription")
+        print("               the solver's optimum is not a trajectory of the problem to that tolerance on this "
+              "mesh: refine it (--tolerance 1e-6), or try another --transcription")
+    else:
+        print("               the refined mesh's error estimate did not see this: check the mesh table above, "
+              "tighten --tolerance, or try another --transcription")
 
 
 def mesh_table(sol) -> str:

@@ -476,13 +476,9 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         if it == max_mesh_iterations - 1:
             reason, gap_open = _out_of_meshes(max_mesh_iterations, met, sol), met
             break
-        # stalled far above the tolerance on a chattering singular arc: go on with the strategy's
-        # successor for that (the trapezoidal rule's uniform meshes), or stop there
-        if not met and (slow := slow_progress(kept_meshes.records(history), tolerance, max_nodes,
-                                              strategy.slow_order, strategy.slow_floor)) \
-                and has_singular_arc(sol, ocp) \
-                and (strategy := strategy.after_chatter_stall()) is None:
-            reason, advice = slow, _slow_advice(sol)
+        strategy, reason, advice = _after_chatter_stall(strategy, met, kept_meshes.records(history), sol, ocp,
+                                                        tolerance, max_nodes)
+        if reason:
             break
         if tighter is not None:
             first, solve_on, tighten, sol = FirstSolve(solve_on, sol, est, switches), tighter, None, tighter(scheme, sol)
@@ -587,6 +583,19 @@ def slow_progress(kept: list[MeshRecord], tolerance: float, max_nodes: int, slow
                     f"{last.max_error:.2g} on {last.size}, as points^-{max(order, 0.0):.2f}: at that rate "
                     f"the tolerance needs about {needed:.1g} points, beyond max_nodes={max_nodes}")
     return ""
+
+
+def _after_chatter_stall(strategy, met: bool, kept: list[MeshRecord], sol, ocp, tolerance: float,
+                         max_nodes: int) -> tuple[Strategy, str, str]:
+    """``(strategy, "", "")`` to go on with, or ``(strategy, why, advice)`` to stop: where the
+    estimate, not ``met``, stalls far above the tolerance (:func:`slow_progress`) on a chattering
+    singular arc, the strategy's successor for that (the trapezoidal rule's uniform meshes), or
+    a stop."""
+    slow = "" if met else slow_progress(kept, tolerance, max_nodes, strategy.slow_order, strategy.slow_floor)
+    if not slow or not has_singular_arc(sol, ocp):
+        return strategy, "", ""
+    successor = strategy.after_chatter_stall()
+    return (strategy, slow, _slow_advice(sol)) if successor is None else (successor, "", "")
 
 
 def _stalled(estimate: float, previous: float, tolerance: float) -> bool:

@@ -50,6 +50,15 @@ def guess_at(ocp: OCP, guess, tau: np.ndarray):
     return X, U, P, t0g, tfg
 
 
+def clipped_to_bounds(data: dict, U: np.ndarray) -> np.ndarray:
+    """A dense control ``U`` (nu x points) clipped to the control bounds ``data`` carries
+    (``u_lower``/``u_upper``, set by a scheme whose control interpolant can leave them between
+    its points), else ``U``."""
+    if "u_lower" not in data or not U.shape[0]:
+        return U
+    return np.clip(U, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
+
+
 class Transcription(ABC):
     """Base class of the transcription schemes."""
 

@@ -9,6 +9,7 @@ import casadi as ca
 import numpy as np
 
 from ..problem import OCP
+from .base import clipped_to_bounds
 from .local import LocalCollocation, hermite_cubic, interval_index, linear
 
 
@@ -76,6 +77,4 @@ class HermiteSimpsonSeparated(LocalCollocation):
         k = interval_index(T, t)
         s = (t - T[k]) / (T[k + 1] - T[k])
         u = U[:, k] * (2 * s - 1) * (s - 1) + Um[:, k] * 4 * s * (1 - s) + U[:, k + 1] * s * (2 * s - 1)
-        if "u_lower" in data and u.shape[0]:
-            u = np.clip(u, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
-        return hermite_cubic(data, t), u
+        return hermite_cubic(data, t), clipped_to_bounds(data, u)

@@ -117,7 +117,7 @@ from .assembly import (
     static_values,
     transfer_multipliers,
 )
-from .base import Transcription, guess_at
+from .base import Transcription, clipped_to_bounds, guess_at
 
 __all__ = ["LG", "LGL", "LGR", "LegendrePseudospectral", "SegmentRule", "segment_rule"]
 
@@ -685,9 +685,7 @@ class LegendrePseudospectral(Transcription):
             half = 0.5 * (breaks[k + 1] - breaks[k])
             X[:, idx] = cls._segment_states(data, r, M.support_start[k], s[idx], half)
             U[:, idx] = _gathered(Ud, M.colloc_start[k], barycentric_matrix(r.colloc, s[idx], r.bw_colloc))
-        if "u_lower" in data and U.shape[0]:
-            U = np.clip(U, np.asarray(data["u_lower"])[:, None], np.asarray(data["u_upper"])[:, None])
-        return X, U
+        return X, clipped_to_bounds(data, U)
 
     @classmethod
     def error_intervals(cls, data):
