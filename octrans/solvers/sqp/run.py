@@ -176,6 +176,11 @@ class SQPRun:
             fresh = it.with_multipliers(ev, ev.least_squares_multipliers(it.grad, it.J), np.zeros(ev.n))
             if nlp.lam_g0 is None or fresh.kkt.max < it.kkt.max:  # after a change of the bounds the
                 it = fresh  # given multipliers may fit worse than the least-squares estimate
+        if self.steps.face_steps and self.barrier.on:
+            # the interior start: no bound is active, so the first face step is on the empty
+            # working set (the barrier's Newton step, as IPOPT's first), not OSQP's convexified
+            # QP (librating tether, HS 400: 0.3 s of OSQP and the settled QP's polish saved)
+            self.steps.y_last = np.zeros(ev.m + ev.n)
         if self.steps.face_steps and nlp.lam_g0 is not None:
             # a warm start: the first face step is on the active set of the multipliers kept
             self.steps.y_last = np.concatenate([it.lam_g, it.lam_x])
