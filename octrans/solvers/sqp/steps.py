@@ -217,7 +217,7 @@ class StepComputer:
         if face_first and qp.ok:
             exact = self.qp.face_step(data.H, data.q, data.A, data.l, data.u, qp.x, qp.y, data.h_scale)
             if exact is None:
-                qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=True)
+                qp = self.convex_qp(it, data, P, mod, y0, barrier, trust, polish=True, resume=True)
                 if qp.ok and qp.info.get("by") == "active_set_polish":
                     # the convexified QP's solution, polished by ours (so feasible to 1e-9, not just
                     # to OSQP's tolerance), starts the primal active-set method on the exact QP:
@@ -228,12 +228,14 @@ class StepComputer:
                 return Step(exact.x, exact.y, exact, P, data, mod)
         return Step(qp.x, qp.y, qp, P, data, mod)
 
-    def convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool) -> QPResult:
+    def convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool,
+                  resume: bool = False) -> QPResult:
         """The convexified QP (+ polish), with the multipliers of the unmodified QP."""
         m = self.ev.m
         res = self.qp.on_active_set(P, data.q, data.A, data.l, data.u, y0, m) if polish else None
         if res is None:
-            res = self.qp.solve(P, data.q, data.A, data.l, data.u, self.d_last, y0, data.eps, polish=polish,
+            x_start, y_start = (None, None) if resume else (self.d_last, y0)
+            res = self.qp.solve(P, data.q, data.A, data.l, data.u, x_start, y_start, data.eps, polish=polish,
                                 bound_rows=m)
         if barrier.on and ((not res.ok) or self.ymax(res) > Y_BIG * data.gmax):
             # the fraction-to-boundary bounds made the linearisation inconsistent: leave the
