@@ -823,6 +823,19 @@ def test_rocket_car_leaves_the_infeasible_region_its_first_step_enters(preset):
     assert sq.objective == pytest.approx(1 + np.sqrt(6), rel=2e-3)  # the discretisation's error at 50 nodes
 
 
+def test_the_interior_start_begins_with_the_barriers_newton_step():
+    """With the interior start no bound is active at the guess, so the first step is the face step
+    on the empty working set with the exact Hessian (no convexification recorded), not OSQP's
+    convexified QP (which the old code recorded as ``rho=...``); the rigid tether boost at 100
+    nodes still reaches IPOPT's optimum (measured 2.3e-7 apart)."""
+    p = oc.problem("tether")
+    sq = oc.solve(p, "hermite-simpson", nodes=100, solver="sqp")
+    ip = oc.solve(p, "hermite-simpson", nodes=100)
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.stats["history"]["hessian"][0] == "-"
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+
+
 def test_a_problem_recommends_solver_options_under_the_users():
     """The tether asks for the SQP's bang-bang preset (Problem.solver_defaults); options given to
     solve() win, and other problems get the SQP's own default."""
