@@ -230,7 +230,9 @@ class StepComputer:
 
     def convex_qp(self, it, data: QPData, P, mod: Modification, y0, barrier, trust, polish: bool,
                   resume: bool = False) -> QPResult:
-        """The convexified QP (+ polish), with the multipliers of the unmodified QP."""
+        """The convexified QP (+ polish), with the multipliers of the unmodified QP.  ``resume``:
+        OSQP goes on from its own last iterate (the proposal of the same QP that came just before),
+        not from the last step and ``y0``."""
         m = self.ev.m
         res = self.qp.on_active_set(P, data.q, data.A, data.l, data.u, y0, m) if polish else None
         if res is None:
