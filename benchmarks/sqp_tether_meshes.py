@@ -5,9 +5,11 @@ Hermite–Simpson by IPOPT and then by the SQP (its defaults: the tether asks fo
 preset), each cold from the default guess, and prints Δa, the objective, iterations, wall
 time and the solver's own time (``stats["solve_time"]``, without the transcription); the SQP's
 lines add the ratio of the two wall times and the SQP's relative objective difference to
-IPOPT's (positive: worse, for the boost's maximisation too).  The figures of docs/solvers.md ("The tether at 800 and 1600 nodes") come from one run.  ``--repeats K``: the
-best of K solves by each solver, one after the other (``python benchmarks/sqp_tether_meshes.py
-400 --repeats 2`` for the 400-node ratios of docs/solvers.md, session 17).
+IPOPT's (positive: worse, for the boost's maximisation too).  The figures of docs/solvers.md
+("The tether at 800 and 1600 nodes") come from one run.  ``--repeats K``: the best of K solves
+by each solver, one after the other (``python benchmarks/sqp_tether_meshes.py 400 --repeats 2``
+for the 400-node ratios of docs/solvers.md, session 17; ``--repeats 3`` and the SQP's solver
+times for session 27's table).
 """
 import sys
 import time
