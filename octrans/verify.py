@@ -304,7 +304,7 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
         xf, q = Y[:nx, -1], Y[nx:, -1]
         objective = float(solution.sense * float(ocp.J(x0, xf, T[0], T[-1], p, q)))
         difference = abs(objective - float(solution.objective))
-        objective_error = difference and difference / max(
+        objective_error = difference / max(
             abs(float(solution.objective)), objective_scale(ocp, x0, xf, T[0], T[-1], p, q, scales, q_scale),
             np.finfo(float).tiny)
     return PropagationCheck(

@@ -359,7 +359,7 @@ class LocalCollocation(Transcription):
                  "q_intervals": np.asarray(Qk).reshape(ocp.nq, N - 1)}  # the scheme's quadrature per interval
         if self.midpoint_variables:
             dense["xm"], dense["um"] = mid
-            # the quadratic through u_k, u_m, u_k+1 leaves the bounds beside a switch (1, 1, -1
+            # the quadratic through u_k, u_m, u_k+1 leaves the bounds beside a switch (1, 1, 0
             # peaks at 1.125): its dense output is clipped to them, as the pseudospectral schemes' is
             dense["u_lower"], dense["u_upper"] = ocp.u_bounds
         # with free jumps the solution lives on the mesh the NLP chose, a fixed one from here on
