@@ -8,11 +8,14 @@ import numbers
 import time
 from typing import Any
 
+import numpy as np
+
 from . import kernels, registry
 from .errors import DefinitionError, DefinitionTypeError, SolveError
 from .problem import Problem
 from .refinement.loop import FREE_SWITCH_STRATEGIES, MAX_MESH_ITERATIONS, MAX_NODES, MeshRecord, refine
 from .solvers.base import NLPSolver
+from .status import Status
 from .transcriptions.base import Transcription
 
 
@@ -267,6 +270,52 @@ def _check_tolerance(scheme: Transcription, tolerance, max_mesh_iterations, max_
 
 
 def _solve_mesh(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess, compile_mode: str = "auto"):
+    """:func:`_solve_once`; a cold solve that ends locally infeasible is started again by
+    :func:`_restart_from_low_order`."""
+    sol = _solve_once(ocp, scheme, nlp_solver, guess, compile_mode)
+    if guess is None and sol.status is Status.INFEASIBLE:
+        return _restart_from_low_order(ocp, scheme, nlp_solver, compile_mode, sol)
+    return sol
+
+
+#: the scheme whose solution restarts a cold solve that ended infeasible (Betts 2010, Sec. 4.7:
+#: every refinement starts with the trapezoidal rule), and the one for the trapezoidal rule itself
+RESTART_SCHEME, RESTART_SCHEME_FOR_TRAPEZOIDAL = "trapezoidal", "hermite-simpson"
+#: the fewest nodes of that first solve
+RESTART_MIN_NODES = 20
+
+
+def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, compile_mode: str, first):
+    """``first`` (a cold solve, ``infeasible``) solved again from the solution of
+    :data:`RESTART_SCHEME` on as many uniform nodes as ``first`` has points.
+
+    A local solver's "infeasible" is a stationary point of the constraint violation, and the
+    default guess can lead there.  The minimum-time harmonic oscillator from its default guess
+    (``oscillator-min-time``) led IPOPT with LGL (10 x 5) and the SQP with LG (10 x 5) to
+    ``u = +1`` throughout at ``t_f = pi``, one unit from the target; the trapezoidal rule's
+    solution from the same guess (IPOPT 104 iterations, the SQP 8) starts both to the optimum.
+    Where that first solve fails too, ``first`` is returned, its message saying so.
+    """
+    name = RESTART_SCHEME_FOR_TRAPEZOIDAL if scheme.name == RESTART_SCHEME else RESTART_SCHEME
+    nodes = max(RESTART_MIN_NODES, int(np.unique(first.t).size))
+    start = _solve_once(ocp, registry.lookup("transcription", name)(nodes=nodes), nlp_solver, None, compile_mode)
+    record = {"transcription": name, "nodes": nodes, "status": start.status.value,
+              "iterations": start.stats.get("iterations"), "first_status": first.status.value,
+              "first_iterations": first.stats.get("iterations")}
+    if not start.success:
+        first.stats["infeasible_restart"] = record
+        first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes as well, "
+                          f"it ended {start.status.value}: the problem itself may be infeasible)")
+        return first
+    sol = _solve_once(ocp, scheme, nlp_solver, start, compile_mode)
+    sol.stats["infeasible_restart"] = record
+    sol.stats["wall_time"] += first.stats["wall_time"] + start.stats["wall_time"]
+    sol.message = (f"from the default guess the solver stopped at a local minimiser of the constraint violation "
+                   f"({first.status.value}); solved again from the {name} solution on {nodes} nodes: {sol.message}")
+    return sol
+
+
+def _solve_once(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess, compile_mode: str = "auto"):
     """Transcribe, solve and reconstruct on one mesh, with the time split in ``sol.stats``."""
     t_start = time.perf_counter()
     with kernels.compilation(compile_mode) as kernel_log:

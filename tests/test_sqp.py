@@ -315,6 +315,9 @@ def test_contradictory_problem_is_infeasible_quickly():
     assert time.perf_counter() - t < 30
     assert sol.status == oc.Status.INFEASIBLE
     assert "contradictory" in sol.message
+    # the restart from another scheme's solution (api._restart_from_low_order) is infeasible too
+    assert sol.stats["infeasible_restart"]["status"] == "infeasible"
+    assert "may be infeasible" in sol.message
 
 
 def test_a_long_elastic_streak_after_a_feasible_iterate_is_a_qp_failure_not_infeasibility(monkeypatch):

@@ -55,7 +55,8 @@ TOLERANCE = {
     **{(name, scheme): SMOOTH for name in ("brachistochrone", "linear-quadratic", "linear-tangent",
                                            "oscillator-launch", "parameter-fit", "dido") for scheme in MESHES},
     **{(name, scheme): FIRST_ORDER for name in ("double-integrator", "rocket-car", "singular-arc",
-                                                "bryson-denham", "moon-lander") for scheme in MESHES},
+                                                "bryson-denham", "moon-lander", "oscillator-min-time")
+       for scheme in MESHES},
     ("orbit-raising", "hermite-simpson"): 1e-4,
     ("orbit-raising", "lgr"): 1e-6,
     ("shared-capacity", "hermite-simpson"): 1e-6,
@@ -187,3 +188,20 @@ def test_park_ramirez_beats_the_best_constant_feed_and_refines_to_the_reference(
     refined = oc.solve(p, "hermite-simpson", tolerance=1e-6)
     assert refined.status == oc.Status.OPTIMAL, refined.message
     assert relative_error("park-ramirez", refined.objective) < 1e-5
+
+
+@pytest.mark.parametrize("scheme, solver", [("lgl", "ipopt"), ("lg", "sqp")])
+def test_a_cold_solve_stopped_at_a_local_minimiser_of_the_violation_starts_again_from_the_trapezoidal_rule(
+        scheme, solver):
+    """The minimum-time harmonic oscillator from its default guess: IPOPT with LGL and the SQP with
+    LG (10 x 5) ended 'infeasible' at u = +1 throughout, t_f = pi, a local minimiser of the
+    violation one unit from the target.  Solved again from the trapezoidal rule's solution on as
+    many nodes, both reach the analytic optimum within the mesh's first-order error (measured
+    3.7e-4 and 6.5e-4: the switches fall between the points)."""
+    sol = oc.solve(oc.problem("oscillator-min-time"), scheme, solver=solver)
+    assert sol.success, sol.message
+    assert relative_error("oscillator-min-time", sol.objective) < 1e-3
+    restart = sol.stats["infeasible_restart"]
+    assert restart["first_status"] == "infeasible"
+    assert (restart["transcription"], restart["status"]) == ("trapezoidal", "optimal")
+    assert "local minimiser of the constraint violation" in sol.message

@@ -169,6 +169,37 @@ def rocket_car_optimum(x0: float = 1.0, v0: float = 1.0) -> float:
     return v0 + 2.0 * math.sqrt(x0 + v0**2 / 2.0)
 
 
+@with_optimum("oscillator-min-time")
+def oscillator_min_time(x0: float = 3.0) -> oc.Problem:
+    r"""Minimum time to the origin for the harmonic oscillator ``x'' = -x + u``, ``|u| <= 1``,
+    from rest at ``x0`` (Pontryagin, Boltyanskii, Gamkrelidze & Mishchenko, *The Mathematical
+    Theory of Optimal Processes*, 1962, Ch. I: the synthesis for the harmonic oscillator).
+
+    With ``u = +-1`` the phase point turns clockwise at unit rate about ``(+-1, 0)``; the
+    switching curve is the chain of unit semicircles about ``(+-1, 0), (+-3, 0), ...``.  From
+    ``(3, 0)``: ``u = -1`` until the circle of radius 4 about ``(-1, 0)`` meets the semicircle
+    about ``(3, 0)`` (``cos t1 = 31/32``), ``u = +1`` for a half turn (``pi``), then ``u = -1``
+    on the unit circle about ``(-1, 0)`` to the origin (``atan sqrt(63)``)::
+
+        t_f = acos(31/32) + pi + atan(sqrt(63)) = 4.837716811552755
+
+    Three bang arcs, two switches and a first arc of 0.25 time units, with a free final time.
+    The default guess (``u = 0``, states linear in time over ``t_f = 6``) is a hard start: from
+    it IPOPT with LGL (10 x 5) and the SQP with LG (10 x 5) reached a local minimiser of the
+    constraint violation (``u = +1`` throughout, ``t_f = pi``, one unit from the origin).
+    The reference holds for ``x0 = 3`` only.
+    """
+    p = oc.Problem("oscillator-min-time")
+    p.description = "minimum-time harmonic oscillator to the origin (bang-bang, three arcs)"
+    x = p.state("x", initial=x0, final=0.0)
+    v = p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-1.0, 1.0))
+    p.final_time(guess=6.0, bounds=(0.1, 30.0))
+    p.dynamics({x: v, v: -x + u})
+    p.minimize(p.tf)
+    return p
+
+
 @with_optimum("moon-lander", lambda h0, v0, gravity, thrust_max: moon_lander_optimum(h0, v0, gravity, thrust_max))
 def moon_lander(h0: float = 10.0, v0: float = -2.0, gravity: float = 1.5, thrust_max: float = 3.0) -> oc.Problem:
     r"""Minimum-fuel soft landing on the Moon (Meditch, *IEEE Trans. Autom. Control* 9 (1964)
@@ -510,6 +541,14 @@ SUITE: dict[str, dict] = {
         "reference": 1.0 + math.sqrt(6.0),
         "source": "minimum-time double integrator from (1, 1) (Bryson & Ho 1975, Sec. 7.2): "
                   "t_f = v0 + 2 sqrt(x0 + v0^2/2) = 1 + sqrt(6); analytic",
+        "digits": 16,
+        "kind": "bang-bang",
+    },
+    "oscillator-min-time": {
+        "factory": "octrans_textbook.suite:oscillator_min_time",
+        "reference": math.acos(31.0 / 32.0) + math.pi + math.atan(math.sqrt(63.0)),
+        "source": "minimum-time harmonic oscillator from (3, 0) (Pontryagin et al. 1962, Ch. I): t_f = acos(31/32) + pi + atan(sqrt 63); analytic "
+                  "(the synthesis in the docstring)",
         "digits": 16,
         "kind": "bang-bang",
     },
