@@ -119,6 +119,13 @@ class NLP:
     #: ``(f, g)`` to rounding, differentiable once in reverse mode only
     compiled_fg: tuple[ca.MX, ca.MX] | None = None
 
+    def __post_init__(self):
+        # a constant objective (a feasibility problem, ``p.minimize(0)``) is a structural zero,
+        # which CasADi's IPOPT interface rejects ("Expected a dense 'f'"): stored dense
+        self.f = ca.densify(self.f)
+        if self.compiled_fg is not None:
+            self.compiled_fg = (ca.densify(self.compiled_fg[0]), self.compiled_fg[1])
+
     @property
     def n(self) -> int:
         return int(self.z.numel())

@@ -129,6 +129,27 @@ def test_no_objective_is_a_definition_error():
         oc.solve(p, "trapezoidal", nodes=5)
 
 
+@pytest.mark.parametrize("solver", ["ipopt", "sqp"])
+@pytest.mark.parametrize("objective", [0, "zero_times_tf"])
+def test_a_constant_objective_is_a_feasibility_problem(solver, objective):
+    """``p.minimize(0)`` (find any trajectory meeting the constraints) is a structural zero that
+    CasADi's IPOPT interface refused with an assertion ("Expected a dense 'f'"); now both solvers
+    solve it, and IPOPT does not solve it again for its complementarity gap (nothing moves a
+    constant).  The rest-to-rest double integrator in 3 s with |u| <= 2 is feasible."""
+    p = oc.Problem("feasibility")
+    x = p.state("x", initial=1.0, final=0.0)
+    v = p.state("v", initial=0.0, final=0.0)
+    u = p.control("u", bounds=(-2.0, 2.0))
+    p.final_time(3.0)
+    p.dynamics({x: v, v: u})
+    p.minimize(0 * p.tf if objective == "zero_times_tf" else objective)
+    sol = oc.solve(p, "hermite-simpson", nodes=30, solver=solver)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    assert sol.objective == 0.0
+    assert "gap" not in sol.message
+    assert sol.verify().max_error < 1e-3 and abs(sol.states["x"][-1]) < 1e-8
+
+
 def test_nodes_below_two(brachistochrone):
     with raises(oc.DefinitionError, "nodes must be >= 2"):
         oc.solve(brachistochrone, "hermite-simpson", nodes=1)

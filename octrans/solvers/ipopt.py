@@ -202,7 +202,8 @@ class Ipopt(NLPSolver):
                 and nlp.lam_g0 is None and not nlp.primal_from_solution:
             first = self._from_escaped_guess(nlp, first)
         share = first.stats["complementarity_gap"] / max(abs(first.f), GAP_FLOOR)
-        if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given:
+        if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given \
+                or not ca.depends_on(nlp.f, nlp.z):  # (a constant objective: no gap can move it)
             return first
         warm = dataclasses.replace(nlp, z0=first.z, lam_g0=first.lam_g, lam_x0=first.lam_x, primal_from_solution=False)
         second = self._solve_after(first, warm, tol=GAP_TOL)
