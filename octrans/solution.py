@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 
 from .status import Status
+from .verify import WINDOW_GROWTH
+from .verify import verify as verify_solution
 
 
 @dataclass
@@ -175,15 +177,16 @@ class Solution:
         return out
 
     def verify(self, problem=None, *, rtol: float = 1e-10, atol: float | None = None, method: str = "DOP853",
-               tolerance: float = 1e-3):
+               tolerance: float = 1e-3, max_growth: float | None = WINDOW_GROWTH):
         """Propagate the interpolated control from the collocated initial state, and check every
         constraint between the nodes; ``check.ok`` says whether both are within ``tolerance``.
+        Where the dynamics amplify perturbations more than ``max_growth``-fold the propagation
+        restarts from the solution's state (``check.restarts``; None: never).
 
         See :func:`octrans.verify.verify`.  A loaded solution needs ``problem=``.
         """
-        from .verify import verify
-
-        return verify(self, problem=problem, rtol=rtol, atol=atol, method=method, tolerance=tolerance)
+        return verify_solution(self, problem=problem, rtol=rtol, atol=atol, method=method, tolerance=tolerance,
+                      max_growth=max_growth)
 
     # -- persistence ---------------------------------------------------------------------
     def save(self, path) -> None:

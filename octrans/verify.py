@@ -2,7 +2,11 @@
 
 The propagation is the paper's check ("propagated using ode45"), done with scipy's adaptive
 DOP853 (Hairer, Nørsett & Wanner, *Solving ODEs I*, Sec. II.10) at tight tolerances from the
-collocated initial state under the interpolated control.  The objective's integrals are
+collocated initial state under the interpolated control.  Where the dynamics themselves amplify
+perturbations (an unstable plant), one propagation over the horizon measures that amplification,
+not the solution: there it restarts from the solution's state wherever the linearised dynamics
+have grown by WINDOW_GROWTH since the last start (multiple shooting's windows, Bock & Plitt
+1984, used as a check: :func:`window_starts`).  The objective's integrals are
 integrated with it, so a quadrature that the solution exploits (a control spike the scheme
 samples at one point) is caught where the states agree.  The constraints -- path
 constraints, state and control bounds, initial and final values, boundary constraints -- are
@@ -15,6 +19,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+import scipy.linalg as la
 from scipy.integrate import solve_ivp, trapezoid
 
 from .nodes import barycentric_matrix, barycentric_weights
@@ -29,6 +34,21 @@ CONTROL_SAMPLES, CONTROL_AGREEMENT = 16, 1e-12
 #: default pass/fail tolerance of :func:`verify`: relative propagation error and scaled
 #: constraint violation (a solution within it is ``ok``)
 DEFAULT_TOLERANCE = 1e-3
+#: an integral of the objective below this share of what its integrand would change by, were a
+#: state or control moved by its scale, counts as zero, and its error is judged against that
+#: share instead: a least-squares fit that matches its data (Bock's unstable "notorious" fit,
+#: ``x1`` against ``sin(pi t)``: ``J`` = 5e-15 with Hermite-Simpson, 1 for a state error of its
+#: scale) had an objective error of 0.2 relative to ``int |L|`` where the states agreed to 9e-7
+ZERO_INTEGRAL = 1e-8
+#: the growth (2-norm, in the states' scales) of the linearised dynamics' transition matrix
+#: after which the propagation restarts from the solution's state: a solution's own error e
+#: reaches the check as at most about WINDOW_GROWTH * e.  Measured over the horizon (Hermite-
+#: Simpson, 100 nodes; the tether at 400): 1.0 ... 765 on the suite (the cart-pole's inverted
+#: pendulum the most, Goddard's rocket 503) and 31 ... 66 on the tether (the in-track drift),
+#: which all keep the one propagation the paper made; Bock's unstable "notorious" fit (1e27; in
+#: one window its propagation differed by 1e16 ... 1e22 from answers right to 7-9 digits) and
+#: ``x' = x + u`` over 10 time units (2.2e4) restart
+WINDOW_GROWTH = 1e3
 
 
 @dataclass(frozen=True)
@@ -52,7 +72,8 @@ class PropagationCheck:
     ``violations``: per constraint (path constraints, state and control bounds, initial and
     final values, boundary constraints) its worst :class:`Violation` on a dense grid of the
     scheme's own interpolation; ``constraint_violation``: the worst of them; ``ok``: the
-    propagation succeeded and all three figures are within ``tolerance``.
+    propagation succeeded and all three figures are within ``tolerance``; ``restarts``: where
+    the propagation started again from the solution's state (:func:`window_starts`).
     """
 
     errors: dict[str, float]
@@ -68,6 +89,9 @@ class PropagationCheck:
     violations: dict[str, Violation] = field(default_factory=dict)
     constraint_violation: float = 0.0
     tolerance: float = DEFAULT_TOLERANCE
+    #: the times at which the propagation restarted from the solution's state (empty: one
+    #: propagation over the horizon)
+    restarts: tuple[float, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -87,6 +111,8 @@ class PropagationCheck:
         worst = self.worst
         if worst is not None and worst[1].value > 0:
             line += f" (worst: {worst[0]} at t={worst[1].t:.6g})"
+        if self.restarts:
+            line += f" in {len(self.restarts) + 1} windows (unstable dynamics)"
         return f"{'ok' if self.ok else 'FAILED'}: {line}, tolerance {self.tolerance:g}"
 
     def __repr__(self) -> str:
@@ -95,9 +121,10 @@ class PropagationCheck:
 
 
 def verify(solution, problem=None, *, rtol: float = 1e-10, atol: float | None = None, method: str = "DOP853",
-           tolerance: float = DEFAULT_TOLERANCE, points_per_interval: int = POINTS_PER_INTERVAL) -> PropagationCheck:
+           tolerance: float = DEFAULT_TOLERANCE, points_per_interval: int = POINTS_PER_INTERVAL,
+           max_growth: float | None = WINDOW_GROWTH) -> PropagationCheck:
     """Propagate the dynamics (:func:`propagate`) and check every constraint on a dense grid."""
-    check = propagate(solution, problem=problem, rtol=rtol, atol=atol, method=method)
+    check = propagate(solution, problem=problem, rtol=rtol, atol=atol, method=method, max_growth=max_growth)
     ocp = problem.compile() if problem is not None else solution._ocp
     check.violations = constraint_violations(solution, ocp, points_per_interval)
     check.constraint_violation = max((v.value for v in check.violations.values()), default=0.0)
@@ -251,16 +278,36 @@ def _objective_gradient(ocp) -> ca.Function:
 
 
 def _integrand_magnitude(solution, ocp, p: np.ndarray) -> np.ndarray:
-    """``int |L| dt`` of each integral by the trapezoidal rule on the solution's nodes: the
-    integral's scale (:func:`objective_scale`; the propagation's absolute tolerance on it is
-    ``rtol`` times it, floored at 1)."""
+    """Each integral's scale (:func:`objective_scale`; the propagation's absolute tolerance on
+    it is ``rtol`` times it, floored at 1): ``int |L| dt`` by the trapezoidal rule on the
+    solution's nodes, floored at ZERO_INTEGRAL times ``int dL dt``, ``dL`` the largest change of
+    ``L`` when one state or control moves by its scale (:func:`integrand_variation`)."""
     if not ocp.nq:
         return np.zeros(0)
     T = np.asarray(solution.t, dtype=float)
     X = np.vstack([solution.states[n] for n in ocp.state_names])
     U = np.vstack([solution.controls[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, T.size))
-    L = np.asarray(ocp.L.map(T.size)(X, U, np.repeat(p[:, None], T.size, axis=1), T[None, :]))
-    return trapezoid(np.abs(L), T, axis=1)
+    P = np.repeat(p[:, None], T.size, axis=1)
+    L_map = ocp.L.map(T.size)
+    L = np.asarray(L_map(X, U, P, T[None, :]))
+    variation = integrand_variation(L_map, L, X, U, P, T, ocp)
+    return np.maximum(trapezoid(np.abs(L), T, axis=1), ZERO_INTEGRAL * trapezoid(variation, T, axis=1))
+
+
+def integrand_variation(L_map, L, X, U, P, T, ocp) -> np.ndarray:
+    """At each node, the largest ``|L(z + s e_i) - L(z)|`` over the states and controls ``z_i``
+    moved by ``+-`` their scales ``s`` (moves off the integrand's domain do not count)."""
+    variation = np.zeros_like(L)
+    for which, (V, scale) in enumerate(((X, ocp.x_scale), (U, ocp.u_scale))):
+        for i in range(V.shape[0]):
+            for sign in (1.0, -1.0):
+                moved = V.copy()
+                moved[i] += sign * float(scale[i])
+                args = (moved, U) if which == 0 else (X, moved)
+                with np.errstate(invalid="ignore", over="ignore"):
+                    change = np.abs(np.asarray(L_map(*args, P, T[None, :])) - L)
+                variation = np.maximum(variation, np.where(np.isfinite(change), change, 0.0))
+    return variation
 
 
 def _rhs_with_integrands(ocp) -> NumericFunction:
@@ -270,9 +317,11 @@ def _rhs_with_integrands(ocp) -> NumericFunction:
 
 
 def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None = None,
-              method: str = "DOP853") -> PropagationCheck:
+              method: str = "DOP853", max_growth: float | None = WINDOW_GROWTH) -> PropagationCheck:
     """Integrate from the collocated initial state with the interpolated control, the
-    objective's integrals with it; the objective is evaluated at the propagated final state."""
+    objective's integrals with it; the objective is evaluated at the propagated final state.
+    The states restart from the solution's at the nodes of :func:`window_starts` (``max_growth``;
+    None: one propagation over the horizon, however the dynamics amplify)."""
     ocp = problem.compile() if problem is not None else solution._ocp
     if ocp is None:
         raise ValueError("this solution was loaded from a file: pass problem=<the Problem> to verify()")
@@ -292,8 +341,11 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     def rhs(t, y):
         return f(y[:nx], control(min(max(t, T[0]), T[-1])), p, t)[0]
 
-    x0 = np.array([solution.states[n][0] for n in ocp.state_names])
-    Y, ok, msg, nfev = _integrate(rhs, control, T, np.concatenate([x0, np.zeros(ocp.nq)]), method, rtol, atol)
+    X = np.vstack([solution.states[n] for n in ocp.state_names])
+    starts = window_starts(ocp, X, solution, p, max_growth) if max_growth is not None else np.zeros(0, dtype=int)
+    Y, ok, msg, nfev = _integrate(rhs, control, T, np.concatenate([X[:, 0], np.zeros(ocp.nq)]), method, rtol, atol,
+                                  restarts={int(k): X[:, k] for k in starts})
+    x0 = X[:, 0]
     errors, rel = {}, {}
     for i, n in enumerate(ocp.state_names):
         e = float(np.nanmax(np.abs(Y[i] - solution.states[n]))) if ok else float("inf")
@@ -310,17 +362,57 @@ def propagate(solution, problem=None, *, rtol: float = 1e-10, atol: float | None
     return PropagationCheck(
         errors=errors, relative_errors=rel, max_error=max(rel.values()), t=T.copy(),
         states={n: Y[i] for i, n in enumerate(ocp.state_names)}, success=ok,
-        message=msg or f"propagated with {method}, rtol={rtol:g}", nfev=nfev,
-        objective=objective, objective_error=objective_error,
+        message=msg or f"propagated with {method}, rtol={rtol:g}" + (
+            f", restarted from the solution's state at {starts.size} nodes where the linearised dynamics had grown "
+            f"{max_growth:g}-fold" if starts.size else ""), nfev=nfev,
+        objective=objective, objective_error=objective_error, restarts=tuple(float(T[k]) for k in starts),
     )
 
 
-def _integrate(rhs, control: IntervalControl, T: np.ndarray, y0: np.ndarray, method: str, rtol: float, atol):
+def window_starts(ocp, X: np.ndarray, solution, p: np.ndarray, max_growth: float) -> np.ndarray:
+    """The nodes at which the propagation restarts from the solution's state: where the product
+    of the intervals' transition matrices since the last start, ``expm(h_k A_k)`` with ``A_k``
+    the dynamics' Jacobian in the states' scales averaged over the interval's two nodes, has a
+    2-norm above ``max_growth`` (a frozen-coefficient estimate of how much the dynamics amplify a
+    perturbation).  Empty for dynamics that do not amplify (a rotation, a chain of integrators
+    over a unit horizon, a stable plant)."""
+    T = np.asarray(solution.t, dtype=float)
+    h = np.diff(T)
+    steps = np.flatnonzero(h > 0)
+    if steps.size == 0 or not ocp.nx:
+        return np.zeros(0, dtype=int)
+    U = np.vstack([solution.controls[n] for n in ocp.control_names]) if ocp.nu else np.zeros((0, T.size))
+    scale = np.asarray(ocp.x_scale, dtype=float)
+    A = _state_jacobian(ocp).map(T.size)(X, U, np.repeat(p[:, None], T.size, axis=1), T[None, :])
+    A = np.asarray(A).reshape(ocp.nx, T.size, ocp.nx).transpose(1, 0, 2) * (scale[None, None, :] / scale[None, :, None])
+    if not np.all(np.isfinite(A)):
+        return np.zeros(0, dtype=int)
+    Phi = la.expm(h[steps, None, None] * 0.5 * (A[steps] + A[steps + 1]))
+    starts, product = [], np.eye(ocp.nx)
+    for k, step in zip(steps, Phi):
+        product = step @ product
+        if np.linalg.norm(product, 2) > max_growth:
+            starts.append(k)
+            product = step
+    return np.asarray(starts[1:] if starts and starts[0] == steps[0] else starts, dtype=int)
+
+
+def _state_jacobian(ocp) -> ca.Function:
+    """``(x, u, p, t) -> df/dx`` (dense; mapped over the nodes it gives the blocks side by side)."""
+    x, u, p, t = (ca.SX.sym(n, ocp.f.size1_in(i)) for i, n in enumerate(("x", "u", "p", "t")))
+    return ca.Function("f_x", [x, u, p, t], [ca.densify(ca.jacobian(ocp.f(x, u, p, t), x))])
+
+
+def _integrate(rhs, control: IntervalControl, T: np.ndarray, y0: np.ndarray, method: str, rtol: float, atol,
+               restarts: dict[int, np.ndarray]):
     """``y' = rhs(t, y)`` from ``y0`` over the nodes ``T``, interval by interval so that the
-    control's kinks at the nodes are steps of the solver: ``(Y at the nodes (NaN after a
-    failure), ok, message, evaluations)``."""
+    control's kinks at the nodes are steps of the solver, the leading states set to
+    ``restarts[k]`` at node ``k``: ``(Y at the nodes (NaN after a failure; at a restart the
+    propagated value, before it is reset), ok, message, evaluations)``."""
     y, ys, ok, msg, nfev = y0, [y0], True, "", 0
     for k in range(T.size - 1):
+        if k in restarts:
+            y = np.concatenate([restarts[k], y[restarts[k].size:]])
         if T[k + 1] == T[k]:  # a control jump (repeated node)
             ys.append(y)
             continue

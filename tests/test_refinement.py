@@ -757,3 +757,18 @@ def test_a_coarsened_mesh_whose_optimum_exploits_it_is_discarded():
     assert abs(sol.objective - 1248.031) / 1248.031 < 1e-6
     assert [h.discarded for h in sol.mesh_history].count(True) == 1
     assert sol.error_estimate.max < 1e-3 and sol.status == oc.Status.OPTIMAL_INACCURATE
+
+
+def test_an_integral_that_vanishes_is_estimated_against_what_a_state_error_would_cost():
+    """Bock's unstable fit matches its data (J = 5e-15): relative to int |L| the quadrature's
+    error of the fit was 0.14 on 50 Hermite-Simpson nodes, where p is within 2e-7 of pi, and the
+    refinement to 1e-6 went to 14,302 nodes and stopped optimal_inaccurate (LGR: 19,294 points,
+    338 s).  Judged against ZERO_INTEGRAL times the integrand's change for a state error of its
+    scale, the first mesh meets the tolerance."""
+    from octrans_textbook.applications import notorious_fit
+
+    for scheme in ("hermite-simpson", "lgr"):
+        sol = oc.solve(notorious_fit(), scheme, tolerance=1e-6)
+        assert sol.status == oc.Status.OPTIMAL, sol.message
+        assert len(sol.mesh_history) == 1 and sol.error_estimate.max <= 1e-6
+        assert abs(sol.parameters["p"] - np.pi) < 1e-6

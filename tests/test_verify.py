@@ -1,6 +1,7 @@
 """verify(): the propagation check's control between the nodes."""
 import numpy as np
 import pytest
+from octrans_textbook.applications import notorious_fit
 
 import octrans as oc
 
@@ -113,3 +114,22 @@ def test_separated_hermite_simpson_controls_stay_within_their_bounds_between_the
     assert np.abs(sol.interpolate(t)["u"]).max() <= 1.0
     check = sol.verify()
     assert check.constraint_violation == 0.0 and check.ok
+
+
+@pytest.mark.parametrize("scheme", ["hermite-simpson", "lgr"])
+def test_unstable_dynamics_are_propagated_in_windows_restarted_from_the_solution(scheme):
+    """Collocation fits Bock's unstable problem (p within 2e-7 of pi on 50 nodes, 10 x 5 points),
+    but one propagation from t = 0 amplifies the interpolated states' 1e-7 by e^60: it differed
+    by 1e16 ... 1e22 and verify() failed every scheme.  Restarted from the solution's state
+    wherever the linearised dynamics have grown 1e3-fold (verify.WINDOW_GROWTH), it agrees to
+    1.1e-5 and 9.7e-7, and the fit's objective (5e-15, 2e-18) is judged against what a state
+    error of its scale would cost (verify.ZERO_INTEGRAL), not against its own size."""
+    sol = oc.solve(notorious_fit(), scheme)
+    assert sol.success and abs(sol.parameters["p"] - np.pi) < 1e-6
+    single = sol.verify(max_growth=None)
+    assert not single.ok and single.max_error > 1e10 and single.restarts == ()
+    check = sol.verify()
+    assert check.ok, check.summary()
+    assert 10 <= len(check.restarts) <= 25 and "windows" in check.summary()
+    # a stable problem keeps the one propagation
+    assert oc.solve(oc.problem("linear-quadratic"), scheme).verify().restarts == ()

@@ -657,6 +657,30 @@ def park_ramirez() -> oc.Problem:
     return p
 
 
+def notorious_fit(mu: float = 60.0) -> oc.Problem:
+    r"""Bock's "notorious" parameter fit (Bock, *Recent advances in parameter identification
+    techniques for ODE*, 1983; PSOPT's ``notorious`` example), with the data as an integral::
+
+        min  int_0^1 (x1 - sin(pi t))^2 dt
+        x1' = x2,   x2' = mu^2 x1 - (mu^2 + p^2) sin(p t),   x(0) = (0, pi)
+
+    At ``p = pi`` the solution is ``x1 = sin(pi t)`` and the fit is exact (``J = 0``), but
+    the dynamics grow like ``exp(mu t)``: ``e^60`` over the horizon, so that a propagation from
+    the initial state is useless as a check and the objective's own size is no scale for its
+    error.  Not registered (its optimum is 0); used by the tests of ``verify()`` and of the
+    error estimate.
+    """
+    p = oc.Problem("notorious-fit")
+    p.description = "Bock's unstable parameter fit (exact data, p = pi)"
+    x1 = p.state("x1", initial=0.0)
+    x2 = p.state("x2", initial=np.pi)
+    q = p.parameter("p", bounds=(0.0, 10.0), guess=1.0)
+    p.final_time(1.0)
+    p.dynamics({x1: x2, x2: mu**2 * x1 - (mu**2 + q**2) * np.sin(q * p.t)})
+    p.minimize(p.integral((x1 - np.sin(np.pi * p.t)) ** 2))
+    return p
+
+
 #: registered name -> reference optimum and its source, as in :data:`~octrans_textbook.suite.SUITE`
 APPLICATIONS: dict[str, dict] = {
     "free-flying-robot": {
