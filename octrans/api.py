@@ -304,6 +304,7 @@ def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, c
               "first_iterations": first.stats.get("iterations")}
     if not start.success:
         first.stats["infeasible_restart"] = record
+        first.stats["wall_time"] += start.stats["wall_time"]
         first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes as well, "
                           f"it ended {start.status.value}: the problem itself may be infeasible)")
         return first

@@ -318,6 +318,8 @@ def test_contradictory_problem_is_infeasible_quickly():
     # the restart from another scheme's solution (api._restart_from_low_order) is infeasible too
     assert sol.stats["infeasible_restart"]["status"] == "infeasible"
     assert "may be infeasible" in sol.message
+    assert sol.stats["wall_time"] <= time.perf_counter() - t  # (both solves counted)
+    assert sol.stats["wall_time"] > sol.stats["solve_time"] + sol.stats["transcribe_time"]
 
 
 def test_a_long_elastic_streak_after_a_feasible_iterate_is_a_qp_failure_not_infeasibility(monkeypatch):
