@@ -1169,3 +1169,23 @@ def test_a_full_step_of_a_shifted_qp_is_extended_while_the_objective_keeps_falli
     assert sol.status == oc.Status.OPTIMAL, sol.message
     assert sol.stats["step_expansions"] > 0
     assert relative_error("hanging-chain", sol.objective) < 1e-9
+
+
+@pytest.mark.parametrize("scheme", ["trapezoidal", "lgl"])
+def test_constraint_rows_with_large_gradients_are_scaled_as_ipopt_scales_them(scheme):
+    """Orbit raising in SI units: the radial velocity's defect rows have gradients of 1.4e4 at
+    the guess beside others of 3e-5.  Unscaled, OSQP's QPs ended solved_inaccurate with
+    multipliers up to 1e15, and the SQP ended optimal_inaccurate after 83 iterations
+    (trapezoidal) and 'infeasible' after 31 s (LGL), where IPOPT solves both in 10.  With
+    those rows scaled to a gradient of 100 (IPOPT's gradient-based scaling,
+    max_constraint_gradient), both reach IPOPT's optimum in 14 and 17 iterations."""
+    from octrans_textbook.applications import orbit_raising_si
+
+    p = orbit_raising_si()
+    ip = oc.solve(p, scheme, solver="ipopt")
+    sq = oc.solve(p, scheme, solver="sqp")
+    assert ip.status == sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-9)
+    assert sq.stats["iterations"] <= 30
+    # the multipliers come back unscaled: the costates agree with IPOPT's
+    np.testing.assert_allclose(sq.costates["vr"], ip.costates["vr"], rtol=1e-3, atol=1e-6 * np.abs(ip.costates["vr"]).max())

@@ -657,6 +657,34 @@ def park_ramirez() -> oc.Problem:
     return p
 
 
+def orbit_raising_si(thrust: float = 0.5, mass: float = 1000.0, mass_rate: float = 1e-4,
+                     final_time: float = 20000.0) -> oc.Problem:
+    r"""Bryson & Ho's orbit raising (1975, Sec. 2.5) as an engineer writes it, in SI units: a
+    low-thrust spacecraft (0.5 N, 1000 kg) from a circular orbit at 6778 km raises its radius as
+    far as it can in 20,000 s and ends on a circular orbit (``v_t = sqrt(mu / r)``).
+
+    The radius is 6.8e6 m, ``mu`` is 3.986e14 m^3/s^2, and the thrust acceleration is 5e-5 of
+    gravity's: the radial velocity's defect rows have gradients 1e4 times the others'.  Not
+    registered (no published value for these numbers); the tests compare the SQP with IPOPT
+    on it.
+    """
+    mu, r0 = 3.986004418e14, 6.778e6
+    p = oc.Problem("orbit-raising-si")
+    p.description = "orbit raising in SI units (low thrust, LEO)"
+    r = p.state("r", initial=r0, bounds=(0.9 * r0, 2.0 * r0))
+    theta = p.state("theta", initial=0.0)
+    vr = p.state("vr", initial=0.0, final=0.0)
+    vt = p.state("vt", initial=math.sqrt(mu / r0))
+    m = p.state("m", initial=mass)
+    alpha = p.control("alpha", bounds=(-math.pi, math.pi), guess=math.pi / 2)
+    p.final_time(final_time)
+    p.dynamics({r: vr, theta: vt / r, vr: vt**2 / r - mu / r**2 + thrust * np.sin(alpha) / m,
+                vt: -vr * vt / r + thrust * np.cos(alpha) / m, m: -mass_rate})
+    p.boundary(p.final(vt) - np.sqrt(mu / p.final(r)), equals=0.0)
+    p.maximize(p.final(r))
+    return p
+
+
 def notorious_fit(mu: float = 60.0) -> oc.Problem:
     r"""Bock's "notorious" parameter fit (Bock, *Recent advances in parameter identification
     techniques for ODE*, 1983; PSOPT's ``notorious`` example), with the data as an integral::

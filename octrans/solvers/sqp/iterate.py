@@ -28,9 +28,12 @@ class Evaluator:
 
     def __init__(self, nlp: NLP, objective_scale: float = 1.0):
         """``objective_scale``: the factor on the objective (and so on the multipliers) of the
-        problem the SQP solves (:func:`.run.objective_scale`)."""
+        problem the SQP solves (:func:`.run.objective_scale`); the rows are scaled by
+        :meth:`scale_rows`."""
         self.nlp, fn = nlp, nlp.functions
         self.sigma = objective_scale
+        #: the factor on each constraint row (its multiplier is divided by it): :meth:`scale_rows`
+        self.D = np.ones(nlp.m)
         self.functions = fn
         self.fg, self.grad_f, self.jac_g, self.hess_lag = (
             NumericFunction(f) for f in (fn.fg, fn.grad_f, fn.jac_g, fn.hess_lag))
@@ -58,13 +61,36 @@ class Evaluator:
         indices, indptr, source = self._H_layout
         return sp.csc_matrix((upper.data[source], indices, indptr), shape=upper.shape)
 
+    def scale_rows(self, z0: np.ndarray, max_gradient: float) -> None:
+        """Scale each constraint row whose gradient at ``z0`` exceeds ``max_gradient`` down to it
+        (IPOPT's gradient-based scaling of the constraints, Wächter & Biegler 2006, Sec. 3.8).
+
+        Bryson & Ho's orbit raising in SI units (``r`` ~ 6.8e6 m, ``mu`` = 3.986e14): the radial
+        velocity's defect rows had gradients of 1.4e4 beside others of 3e-5, OSQP's QPs ended
+        ``solved_inaccurate`` with multipliers of 1e7 ... 1e15, and the SQP ended ``infeasible``
+        (LGL) and ``numerical_error`` (LG) where IPOPT solves every scheme in 10 iterations."""
+        if not self.m:
+            return
+        try:
+            J = self.jac_g.csc(0, self.jac_g(z0)[0]).tocsr()
+        except RuntimeError:
+            return
+        if not np.all(np.isfinite(J.data)):  # (NaN at the guess: the run reports it)
+            return
+        largest = np.zeros(self.m)
+        np.maximum.at(largest, np.repeat(np.arange(self.m), np.diff(J.indptr)), np.abs(J.data))
+        if largest.max(initial=0.0) <= max_gradient:
+            return
+        self.D = np.where(largest > max_gradient, max_gradient / np.maximum(largest, 1e-300), 1.0)
+        self.lbg, self.ubg = self.D * self.lbg, self.D * self.ubg
+
     def values(self, z) -> tuple[float, np.ndarray]:
         """``(f, g)`` at ``z``; NaN where the evaluation fails."""
         t = time.perf_counter()
         self.count += 1
         try:
             f, g = self.fg(z)
-            f, g = self.sigma * float(self.fg.dense(0, f)[0]), self.fg.dense(1, g)
+            f, g = self.sigma * float(self.fg.dense(0, f)[0]), self.D * self.fg.dense(1, g)
         except RuntimeError:
             f, g = math.nan, np.full(self.m, math.nan)
         self.time += time.perf_counter() - t
@@ -74,13 +100,14 @@ class Evaluator:
         t = time.perf_counter()
         grad = self.sigma * self.grad_f.dense(1, self.grad_f(z)[1])
         jac = self.jac_g.csc(0, self.jac_g(z)[0])
+        jac.data *= self.D[jac.indices]
         self.time += time.perf_counter() - t
         return grad, jac
 
     def hessian(self, z, lam_g, objective: float = 1.0) -> sp.csc_matrix:
         """The upper triangle of the Lagrangian's Hessian (the objective weighted by ``objective``)."""
         t = time.perf_counter()
-        H = self.hess_lag.csc(0, self.hess_lag(z, self.sigma * objective, lam_g)[0])
+        H = self.hess_lag.csc(0, self.hess_lag(z, self.sigma * objective, self.D * lam_g)[0])
         self.time += time.perf_counter() - t
         return H
 
@@ -92,11 +119,19 @@ class Evaluator:
         return kkt_residuals(z, g, grad, J, lam_g, lam_x, self.lbz, self.ubz, self.lbg, self.ubg)
 
     def unscaled_kkt(self, it: Iterate) -> KKTResiduals:
-        """The KKT residuals of ``it`` for the objective as stated (not scaled by ``sigma``)."""
-        if self.sigma == 1.0:
+        """The KKT residuals of ``it`` for the problem as stated (objective and rows unscaled)."""
+        if self.sigma == 1.0 and self.scaled_rows is None:
             return it.kkt
-        s = self.sigma
-        return self.kkt(it.z, it.g, it.grad / s, it.J, it.lam_g / s, it.lam_x / s)
+        s, D = self.sigma, self.D
+        J = it.J if self.scaled_rows is None else sp.diags(1.0 / D) @ it.J
+        return kkt_residuals(it.z, it.g / D, it.grad / s, J, D * it.lam_g / s, it.lam_x / s, self.lbz, self.ubz,
+                             self.lbg / D, self.ubg / D)
+
+    @property
+    def scaled_rows(self) -> np.ndarray | None:
+        """The indices of the rows scaled (None: none)."""
+        rows = np.flatnonzero(self.D != 1.0)
+        return rows if rows.size else None
 
     def iterate(self, z, f, g, lam_g, lam_x) -> Iterate:
         """The iterate at an evaluated point: its derivatives and KKT residuals added."""

@@ -76,6 +76,7 @@ class SQPRun:
     def __init__(self, nlp: NLP, s: SQPSettings):
         self.nlp, self.s = nlp, s
         self.ev = Evaluator(nlp, objective_scale(nlp, s.max_gradient))
+        self.ev.scale_rows(np.clip(np.asarray(nlp.z0, float), nlp.lbz, nlp.ubz), s.max_constraint_gradient)
         self.stats: Counter = Counter()
         self.hessian = hessian_model(self.ev, s.hessian)
         self.steps = StepComputer(self.ev, s, self.hessian, self.stats)
@@ -166,7 +167,7 @@ class SQPRun:
         z = np.clip(np.asarray(nlp.z0, float), ev.lbz, ev.ubz)
         if self.barrier.on:
             z = self.barrier.enter(z)
-        lam_g = np.zeros(ev.m) if nlp.lam_g0 is None else ev.sigma * np.asarray(nlp.lam_g0, float)
+        lam_g = np.zeros(ev.m) if nlp.lam_g0 is None else ev.sigma * np.asarray(nlp.lam_g0, float) / ev.D
         lam_x = np.zeros(ev.n) if nlp.lam_x0 is None else ev.sigma * np.asarray(nlp.lam_x0, float)
         f, g = ev.values(z)
         if not (math.isfinite(f) and np.all(np.isfinite(g))):
@@ -239,9 +240,9 @@ class SQPRun:
             "preset": self.s.preset,
             "objective_scale": self.ev.sigma,
         })
-        sigma = self.ev.sigma  # the problem as stated: objective and multipliers unscaled
-        return NLPResult(z=np.asarray(it.z, float), f=float(it.f) / sigma, g=np.asarray(it.g, float),
-                         lam_g=np.asarray(it.lam_g, float) / sigma, lam_x=np.asarray(it.lam_x, float) / sigma,
+        sigma, D = self.ev.sigma, self.ev.D  # the problem as stated: objective, rows, multipliers unscaled
+        return NLPResult(z=np.asarray(it.z, float), f=float(it.f) / sigma, g=np.asarray(it.g, float) / D,
+                         lam_g=D * np.asarray(it.lam_g, float) / sigma, lam_x=np.asarray(it.lam_x, float) / sigma,
                          status=status,
                          message=f"SQP: {MESSAGES[code]}{extra}; {ADVICE[status]}", iterations=int(iterations),
                          native_status=code, stats=stats)

@@ -45,6 +45,10 @@ class SQPSettings:
     #: floor of |H| at 1) were tuned on gradients ~1: with 100 the tumour problem (gradient 1e4)
     #: failed on all six schemes, with 1 three reach ``optimal`` (docs/solvers.md, session 16)
     max_gradient: float = 1.0
+    #: each constraint row is scaled so that its gradient at the guess is at most this (IPOPT's
+    #: gradient-based scaling of the constraints, Wächter & Biegler 2006, Sec. 3.8, with IPOPT's
+    #: default 100); rows below it are not scaled (docs/solvers.md, session 28)
+    max_constraint_gradient: float = 100.0
     time_limit: float = math.inf
     #: "exact" (convexified), "bfgs" (dense damped) or "partitioned-bfgs" (Griewank & Toint 1982)
     hessian: str = "exact"
@@ -81,7 +85,7 @@ class SQPSettings:
         _check_choice("hessian", self.hessian, HESSIANS)
         _check_choice("line_search", self.line_search, LINE_SEARCHES)
         _check_choice("qp_solver", self.qp_solver, QP_SOLVERS)
-        for key in ("tol", "acceptable_tol", "barrier_init", "time_limit", "max_gradient"):
+        for key in ("tol", "acceptable_tol", "barrier_init", "time_limit", "max_gradient", "max_constraint_gradient"):
             _check_positive(key, getattr(self, key))
         for key in ("max_iter", "qp_max_iter"):
             value = getattr(self, key)
