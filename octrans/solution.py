@@ -186,7 +186,7 @@ class Solution:
         See :func:`octrans.verify.verify`.  A loaded solution needs ``problem=``.
         """
         return verify_solution(self, problem=problem, rtol=rtol, atol=atol, method=method, tolerance=tolerance,
-                      max_growth=max_growth)
+                               max_growth=max_growth)
 
     # -- persistence ---------------------------------------------------------------------
     def save(self, path) -> None:

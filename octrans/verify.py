@@ -44,7 +44,7 @@ ZERO_INTEGRAL = 1e-8
 #: after which the propagation restarts from the solution's state: a solution's own error e
 #: reaches the check as at most about WINDOW_GROWTH * e.  Measured over the horizon (Hermite-
 #: Simpson, 100 nodes; the tether at 400): 1.0 ... 765 on the suite (the cart-pole's inverted
-#: pendulum the most, Goddard's rocket 503) and 31 ... 66 on the tether (the in-track drift),
+#: pendulum the most, Goddard's rocket 503) and 14 ... 66 on the tether (the in-track drift),
 #: which all keep the one propagation the paper made; Bock's unstable "notorious" fit (1e27; in
 #: one window its propagation differed by 1e16 ... 1e22 from answers right to 7-9 digits) and
 #: ``x' = x + u`` over 10 time units (2.2e4) restart
