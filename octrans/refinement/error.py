@@ -223,19 +223,18 @@ def quadrature_error(ocp, q_intervals, X, U, P, t, half, weights) -> np.ndarray:
     """
     nq, K = ocp.nq, half.size
     n = t.size // K
-    L_map, Pn = ocp.L.map(t.size), np.repeat(P[:, None], t.size, axis=1)
-    L_flat = np.asarray(L_map(X, U, Pn, t[None, :]))
-    L = L_flat.reshape(nq, K, n)
+    Pn = np.repeat(P[:, None], t.size, axis=1)
+    L = np.asarray(ocp.L.map(t.size)(X, U, Pn, t[None, :])).reshape(nq, K, n)
     exact = half[None, :] * (L[:, :, 1:] @ weights)
-    variation = integrand_variation(L_map, L_flat, X, U, Pn, t, ocp).reshape(nq, K, n)
-
-    def integral(v):
-        return np.sum(half[None, :] * (v[:, :, 1:] @ weights), axis=1)
-
     # int |L| dt, or for an integral that vanishes (a fit that matches its data) what a state error
     # of its scale would cost (verify.ZERO_INTEGRAL; Bock's unstable fit, whose Hermite-Simpson
-    # refinement to 1e-6 went from 50 nodes, p right to 2e-7, to 14,302 and stopped)
-    magnitude = np.maximum(integral(np.abs(L)), ZERO_INTEGRAL * integral(variation))
+    # refinement to 1e-6 went from 50 nodes, p right to 2e-7, to 14,302 and stopped), that at
+    # each interval's start times its length (a floor needs no more; at every point it had cost
+    # 8 ms an estimate on Rayleigh's problem, LGR 40 x 5, 40 % of the estimate)
+    starts = np.arange(K) * n
+    variation = integrand_variation(ocp.L.map(K), L[:, :, 0], X[:, starts], U[:, starts], Pn[:, starts], t[starts], ocp)
+    magnitude = np.maximum(np.sum(half[None, :] * (np.abs(L[:, :, 1:]) @ weights), axis=1),
+                           ZERO_INTEGRAL * (variation @ (2.0 * half)))
     Q = np.asarray(q_intervals, dtype=float).reshape(nq, K)
     intervals = max(int(np.count_nonzero(half > 0)), 1)   # a zero-length interval (a jump) has no error
     return intervals * np.abs(exact - Q) / np.maximum(magnitude, 1e-300)[:, None]
