@@ -304,16 +304,23 @@ def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, c
               "first_iterations": first.stats.get("iterations")}
     if not start.success:
         first.stats["infeasible_restart"] = record
-        first.stats["wall_time"] += start.stats["wall_time"]
+        _count_also(first, start)
         first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes as well, "
                           f"it ended {start.status.value}: the problem itself may be infeasible)")
         return first
     sol = _solve_once(ocp, scheme, nlp_solver, start, compile_mode)
     sol.stats["infeasible_restart"] = record
-    sol.stats["wall_time"] += first.stats["wall_time"] + start.stats["wall_time"]
+    _count_also(sol, first, start)
     sol.message = (f"from the default guess the solver stopped at a local minimiser of the constraint violation "
                    f"({first.status.value}); solved again from the {name} solution on {nodes} nodes: {sol.message}")
     return sol
+
+
+def _count_also(sol, *others) -> None:
+    """``sol``'s iterations and times counting the solves ``others`` too (each is in
+    ``stats["infeasible_restart"]`` on its own)."""
+    for key in ("iterations", "wall_time", "solve_time", "transcribe_time"):
+        sol.stats[key] = sol.stats.get(key, 0) + sum(o.stats.get(key, 0) for o in others)
 
 
 def _solve_once(ocp, scheme: Transcription, nlp_solver: NLPSolver, guess, compile_mode: str = "auto"):

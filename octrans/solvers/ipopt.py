@@ -196,7 +196,8 @@ class Ipopt(NLPSolver):
     def solve(self, nlp: NLP) -> NLPResult:
         """Solve ``nlp``; an ``optimal`` answer whose complementarity gap exceeds
         :data:`GAP_NOTE_SHARE` of ``|f|`` is solved again from its primal and dual point at ``tol
-        =`` :data:`GAP_TOL` unless ``tol`` was given (:meth:`_note_gap` says so then)."""
+        =`` :data:`GAP_TOL` unless ``tol`` was given (:meth:`_note_gap` says so then) or the
+        objective is a constant."""
         first = self._solve_once(nlp)
         if first.native_status in DEGENERATE_START and first.iterations <= DEGENERATE_ITERATIONS \
                 and nlp.lam_g0 is None and not nlp.primal_from_solution:
@@ -300,5 +301,6 @@ class Ipopt(NLPSolver):
         gap = complementarity_gap(result, nlp) if result.lam_g is not None else 0.0
         share = gap / max(abs(result.f), GAP_FLOOR)
         result.stats["complementarity_gap"] = gap
-        if result.status == Status.OPTIMAL and share > GAP_NOTE_SHARE and self.tol_given:
+        if result.status == Status.OPTIMAL and share > GAP_NOTE_SHARE and self.tol_given \
+                and ca.depends_on(nlp.f, nlp.z):  # (a constant objective: no gap can move it)
             result.message += gap_advice(share)

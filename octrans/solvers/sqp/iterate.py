@@ -133,6 +133,10 @@ class Evaluator:
         rows = np.flatnonzero(self.D != 1.0)
         return rows if rows.size else None
 
+    @property
+    def scaled_row_count(self) -> int:
+        return int(np.count_nonzero(self.D != 1.0))
+
     def iterate(self, z, f, g, lam_g, lam_x) -> Iterate:
         """The iterate at an evaluated point: its derivatives and KKT residuals added."""
         grad, J = self.derivatives(z)

@@ -11,12 +11,15 @@ class IterationLog:
         self.verbose, self.out = verbose, out
         self.history: dict[str, list] = {k: [] for k in HISTORY_KEYS}
 
-    def header(self, objective_scale: float = 1.0):
+    def header(self, objective_scale: float = 1.0, scaled_rows: int = 0):
         if not self.verbose:
             return
         if objective_scale != 1.0:
             print(f"objective scaled by {objective_scale:.3g} (its gradient at the guess to max_gradient); "
                   "the objective and residuals below are the scaled problem's", file=self.out)
+        if scaled_rows:
+            print(f"{scaled_rows} constraint rows scaled (their gradients at the guess to max_constraint_gradient); "
+                  "inf_pr below is the scaled problem's", file=self.out)
         print(" iter     objective     inf_pr    inf_du     compl    |d|      alpha   merit        "
               "qp(status,iters)  polish  hessian", file=self.out, flush=True)
 

@@ -96,7 +96,7 @@ class SQPRun:
             return self.result(it, "nan_at_guess", 0, t_start, extra=self.nan_advice(it))
         search = self.globalisation(it)
         status, k = "max_iterations", 0
-        self.log.header(self.ev.sigma)
+        self.log.header(self.ev.sigma, self.ev.scaled_row_count)
         for k in range(self.s.max_iter + 1):
             done = self.termination.check(it, k, self.barrier.on or self.dropped_at == k - 1)
             if done is not None:
@@ -239,6 +239,7 @@ class SQPRun:
             "native_status": code,
             "preset": self.s.preset,
             "objective_scale": self.ev.sigma,
+            "scaled_rows": self.ev.scaled_row_count,
         })
         sigma, D = self.ev.sigma, self.ev.D  # the problem as stated: objective, rows, multipliers unscaled
         return NLPResult(z=np.asarray(it.z, float), f=float(it.f) / sigma, g=np.asarray(it.g, float) / D,

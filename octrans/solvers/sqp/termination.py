@@ -18,7 +18,8 @@ class Termination:
     """The convergence test on the scaled KKT residuals, with the converged point kept while a
     few more steps may improve it, and the best acceptable point kept for an early stop.
 
-    With the objective scaled (:func:`.run.objective_scale`) the test is IPOPT's: ``tol`` on the
+    With the objective and rows scaled (:func:`.run.objective_scale`,
+    :meth:`.iterate.Evaluator.scale_rows`) the test is IPOPT's: ``tol`` on the
     scaled problem, and the residuals of the problem as stated below ``acceptable_tol`` (IPOPT
     checks the unscaled problem against ``dual_inf_tol``, ``constr_viol_tol`` and
     ``compl_inf_tol``: Wächter & Biegler 2006, Sec. 3.8)."""
