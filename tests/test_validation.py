@@ -214,3 +214,30 @@ def test_a_misspelt_name_gets_the_closest_one_suggested():
     with pytest.raises(oc.UnknownNameError) as err:
         oc.solve(oc.problem("brachistochrone"), solver="snopt")  # not a misspelt "ipopt"
     assert "did you mean" not in str(err.value)
+
+
+def test_diverging_iterates_are_unbounded_only_where_they_stay_feasible():
+    """IPOPT's Diverging_Iterates was always 'unbounded'.  Iterates that stay feasible still are;
+    a two-integral isoperimetric problem whose optimum needs a vertical tangent (maximise the
+    area under ``y`` at length 1.3 and first moment 0.06, the slope unbounded) sent the states to
+    7e18 with the constraints violated by 2e19: a numerical failure now, whose message says so."""
+    from types import SimpleNamespace
+
+    from octrans.solvers.ipopt import DIVERGED_VIOLATION, _diverged
+
+    nlp = SimpleNamespace(lbg=np.zeros(3), ubg=np.array([0.0, 0.0, np.inf]))
+    feasible = np.array([0.0, 0.5 * DIVERGED_VIOLATION, 1e30])
+    assert _diverged("Diverging_Iterates", feasible, nlp, "m")[0] == oc.Status.UNBOUNDED
+    assert _diverged("Diverging_Iterates", feasible - 1.0, nlp, "m")[0] == oc.Status.NUMERICAL_ERROR
+
+    q = oc.Problem("isoperimetric-two-integrals")
+    y = q.state("y", initial=0.0, final=0.0)
+    v = q.control("v")
+    q.final_time(1.0)
+    q.dynamics({y: v})
+    q.boundary(q.integral(np.sqrt(1 + v**2)), equals=1.3)
+    q.boundary(q.integral(q.t * y), equals=0.06)
+    q.maximize(q.integral(y))
+    sol = oc.solve(q, "hermite-simpson")
+    assert sol.status == oc.Status.NUMERICAL_ERROR, sol.message
+    assert "Diverging_Iterates while infeasible" in sol.message and "add bounds" in sol.message

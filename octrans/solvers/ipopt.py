@@ -88,6 +88,25 @@ DEGENERATE_START = ("Restoration_Failed", "Error_In_Step_Computation")
 DEGENERATE_ITERATIONS = 1
 
 
+#: IPOPT's own bound on the constraint violation of an acceptable point (its ``constr_viol_tol``
+#: default): diverging iterates above it were not feasible, so not evidence of an unbounded objective
+DIVERGED_VIOLATION = 1e-4
+
+
+def _diverged(native: str, g: np.ndarray, nlp: NLP, message: str) -> tuple[Status, str]:
+    """The status of diverging iterates: ``unbounded`` where they stay feasible, else a numerical
+    failure that says so.  A two-integral isoperimetric problem whose optimum needs a vertical
+    tangent (its slope unbounded) sent IPOPT's states to 7e18 on every scheme, far from feasible,
+    and that had been reported as an unbounded objective."""
+    violation = float(np.max(np.maximum(nlp.lbg - g, 0.0) + np.maximum(g - nlp.ubg, 0.0), initial=0.0))
+    if violation <= DIVERGED_VIOLATION:
+        return Status.UNBOUNDED, message
+    return Status.NUMERICAL_ERROR, (
+        f"IPOPT: {native} while infeasible (constraint violation {violation:.1e}): the iterates ran off to "
+        "infinity without meeting the constraints, as where the optimum needs an unbounded control or state "
+        "(a jump, a vertical tangent); add bounds on the states and controls, or give a guess nearer a solution")
+
+
 def gap_advice(share: float) -> str:
     """The message's note on a complementarity gap of ``share`` of ``|f|``."""
     return (f"; its complementarity gap is {share:.1e} of |f|, up to which the objective may lie above the "
@@ -277,10 +296,13 @@ class Ipopt(NLPSolver):
         z = np.asarray(out["x"]).ravel()
         f = float(out["f"])
         msg = f"IPOPT: {native}; {ADVICE[status]}"
+        g = np.asarray(out["g"]).ravel()
         if not np.all(np.isfinite(z)) or not np.isfinite(f):
             status, msg = Status.NUMERICAL_ERROR, f"IPOPT: {native}, non-finite result; {ADVICE[Status.NUMERICAL_ERROR]}"
+        elif status is Status.UNBOUNDED:
+            status, msg = _diverged(native, g, nlp, msg)
         result = NLPResult(
-            z=z, f=f, g=np.asarray(out["g"]).ravel(),
+            z=z, f=f, g=g,
             lam_g=np.asarray(out["lam_g"]).ravel(), lam_x=np.asarray(out["lam_x"]).ravel(),
             status=status, message=msg, iterations=int(st.get("iter_count", 0)), native_status=native,
             stats={
