@@ -107,6 +107,11 @@ def _diverged(native: str, g: np.ndarray, nlp: NLP, message: str) -> tuple[Statu
         "(a jump, a vertical tangent); add bounds on the states and controls, or give a guess nearer a solution")
 
 
+def _constant_objective(nlp: NLP) -> bool:
+    """Whether the objective is a constant (a feasibility problem): no gap can move it."""
+    return not ca.depends_on(nlp.f, nlp.z)
+
+
 def gap_advice(share: float) -> str:
     """The message's note on a complementarity gap of ``share`` of ``|f|``."""
     return (f"; its complementarity gap is {share:.1e} of |f|, up to which the objective may lie above the "
@@ -222,8 +227,7 @@ class Ipopt(NLPSolver):
                 and nlp.lam_g0 is None and not nlp.primal_from_solution:
             first = self._from_escaped_guess(nlp, first)
         share = first.stats["complementarity_gap"] / max(abs(first.f), GAP_FLOOR)
-        if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given \
-                or not ca.depends_on(nlp.f, nlp.z):  # (a constant objective: no gap can move it)
+        if first.status != Status.OPTIMAL or share <= GAP_NOTE_SHARE or self.tol_given or _constant_objective(nlp):
             return first
         warm = dataclasses.replace(nlp, z0=first.z, lam_g0=first.lam_g, lam_x0=first.lam_x, primal_from_solution=False)
         second = self._solve_after(first, warm, tol=GAP_TOL)
@@ -324,5 +328,5 @@ class Ipopt(NLPSolver):
         share = gap / max(abs(result.f), GAP_FLOOR)
         result.stats["complementarity_gap"] = gap
         if result.status == Status.OPTIMAL and share > GAP_NOTE_SHARE and self.tol_given \
-                and ca.depends_on(nlp.f, nlp.z):  # (a constant objective: no gap can move it)
+                and not _constant_objective(nlp):
             result.message += gap_advice(share)

@@ -120,21 +120,17 @@ class Evaluator:
 
     def unscaled_kkt(self, it: Iterate) -> KKTResiduals:
         """The KKT residuals of ``it`` for the problem as stated (objective and rows unscaled)."""
-        if self.sigma == 1.0 and self.scaled_rows is None:
+        rows_scaled = self.scaled_row_count > 0
+        if self.sigma == 1.0 and not rows_scaled:
             return it.kkt
         s, D = self.sigma, self.D
-        J = it.J if self.scaled_rows is None else sp.diags(1.0 / D) @ it.J
+        J = sp.diags(1.0 / D) @ it.J if rows_scaled else it.J
         return kkt_residuals(it.z, it.g / D, it.grad / s, J, D * it.lam_g / s, it.lam_x / s, self.lbz, self.ubz,
                              self.lbg / D, self.ubg / D)
 
     @property
-    def scaled_rows(self) -> np.ndarray | None:
-        """The indices of the rows scaled (None: none)."""
-        rows = np.flatnonzero(self.D != 1.0)
-        return rows if rows.size else None
-
-    @property
     def scaled_row_count(self) -> int:
+        """How many rows :meth:`scale_rows` scaled."""
         return int(np.count_nonzero(self.D != 1.0))
 
     def iterate(self, z, f, g, lam_g, lam_x) -> Iterate:
