@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import DefinitionError, DefinitionTypeError
+from .guess import propagate
 
 try:  # numpy functions on SX symbols (np.sin(theta)) keep returning SX, silently
     ca.GlobalOptions.setNumpyMode(-1)
@@ -531,8 +532,10 @@ class Problem:
         def arr(pairs):
             return (np.array([a for a, _ in pairs], dtype=float), np.array([b_ for _, b_ in pairs], dtype=float))
 
-        guesses = {v.name: self._guess_spec(v) for v in states + controls}
+        lines = {v.name: self._guess_spec(v) for v in states + controls}
         p_guess = np.array([self._param_guess(v) for v in params], dtype=float)
+        # the scales stay those of the boundary values' guesses (a propagated guess is no size)
+        guesses = propagate(f, states, lines, [v.name for v in controls], p_guess, t0.guess, tf.guess)
         return OCP(
             name=self.name,
             state_names=[v.name for v in states],
@@ -547,8 +550,8 @@ class Problem:
             u_bounds=arr([v.bounds for v in controls]),
             p_bounds=arr([v.bounds for v in params]),
             t0=t0, tf=tf,
-            x_scale=np.array([self._auto_scale(v, guesses[v.name]) for v in states]),
-            u_scale=np.array([self._auto_scale(v, guesses[v.name]) for v in controls]),
+            x_scale=np.array([self._auto_scale(v, lines[v.name]) for v in states]),
+            u_scale=np.array([self._auto_scale(v, lines[v.name]) for v in controls]),
             p_scale=np.array([self._auto_scale(v, None, p_guess[i]) for i, v in enumerate(params)]),
             sense=self._sense,
             guesses=guesses,
@@ -620,7 +623,8 @@ class Problem:
 
     @staticmethod
     def _guess_spec(v: Variable) -> tuple[np.ndarray, np.ndarray]:
-        """The guess as (normalised time grid, values) for linear interpolation."""
+        """The guess as (normalised time grid, values) for linear interpolation; a state with a free
+        final value is guessed constant here and propagated in :meth:`compile` (:mod:`octrans.guess`)."""
         g = v.guess
         lo, hi = v.bounds
         if g is None:

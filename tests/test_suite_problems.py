@@ -42,6 +42,7 @@ The tolerances follow the solution's smoothness, not what happens to pass:
 """
 import math
 
+import numpy as np
 import pytest
 from octrans_textbook.suite import SUITE, relative_error
 
@@ -53,7 +54,8 @@ SMOOTH, FIRST_ORDER = 1e-7, 1e-3
 #: (problem, scheme) -> relative tolerance on the objective (reasons in the module docstring)
 TOLERANCE = {
     **{(name, scheme): SMOOTH for name in ("brachistochrone", "linear-quadratic", "linear-tangent",
-                                           "oscillator-launch", "parameter-fit", "dido") for scheme in MESHES},
+                                           "oscillator-launch", "parameter-fit", "dido", "zermelo-max-distance")
+                 for scheme in MESHES},
     **{(name, scheme): FIRST_ORDER for name in ("double-integrator", "rocket-car", "singular-arc",
                                                 "bryson-denham", "moon-lander", "oscillator-min-time")
        for scheme in MESHES},
@@ -140,6 +142,29 @@ def test_an_objective_held_off_its_optimum_by_ipopts_gap_is_solved_again():
     assert given.objective - default.objective > 1e-6 * default.objective
     smooth = oc.solve(oc.problem("brachistochrone"), "hermite-simpson", nodes=100)
     assert "complementarity gap" not in smooth.message and "solved again" not in smooth.message
+
+
+def test_a_state_whose_final_value_is_free_is_guessed_by_integrating_its_dynamics():
+    """Zermelo's maximum range: ``x(T)`` is free, and its guess is ``x' = cos(0) + 0 = 1``
+    integrated, ``x = t``, not the constant 0 whose violated dynamics sent the SQP's first step
+    to ``theta = -pi`` and worse local optima on every scheme (HS 100: 2.135, LG 10 x 5: 1.324,
+    against asinh(1) + sqrt(2) = 2.2955871).  A propagation that blows up is not used."""
+    tau = np.linspace(0.0, 1.0, 11)
+    X, _ = oc.problem("zermelo-max-distance").compile().guess(tau)
+    np.testing.assert_allclose(X, [2.0 * tau, 0.0 * tau], atol=1e-6)
+    for scheme, mesh in (("hermite-simpson", {"nodes": 100}), ("lg", {"segments": 10, "degree": 5})):
+        sol = oc.solve(oc.problem("zermelo-max-distance"), scheme, solver="sqp", **mesh)
+        assert sol.status == oc.Status.OPTIMAL
+        assert relative_error("zermelo-max-distance", sol.objective) < 1e-6, (scheme, sol.objective)
+    for rate, horizon in ((None, 2.0), (10.0, 1.0)):  # x' = x**2 blows up at t = 1; e**10 > 1e3
+        p = oc.Problem("runaway")
+        x = p.state("x", initial=1.0)
+        u = p.control("u", bounds=(-1.0, 1.0))
+        p.final_time(horizon)
+        p.dynamics({x: (x * x if rate is None else rate * x) + u})
+        p.minimize(p.integral(u**2))
+        X, _ = p.compile().guess(tau)
+        np.testing.assert_array_equal(X, np.ones((1, tau.size)))
 
 
 def test_ipopt_leaves_a_degenerate_guess_along_the_violations_negative_curvature():

@@ -200,6 +200,45 @@ def oscillator_min_time(x0: float = 3.0) -> oc.Problem:
     return p
 
 
+def zermelo_max_distance_optimum(final_time: float = 2.0) -> float:
+    """The greatest range of :func:`zermelo_max_distance` (derived in its docstring)."""
+    half = 0.5 * final_time
+    return math.asinh(half) + half * math.sqrt(1.0 + half * half)
+
+
+@with_optimum("zermelo-max-distance", zermelo_max_distance_optimum)
+def zermelo_max_distance(final_time: float = 2.0) -> oc.Problem:
+    r"""Zermelo's boat in a current that grows linearly across the river, steered for the
+    greatest distance downstream and back to the bank it left from (the linear-current case of
+    Bryson & Ho 1975, Sec. 2.7, stated for range)::
+
+        max  x(T)
+        x' = cos(theta) + y,   y' = sin(theta),   -pi <= theta <= pi
+        x(0) = y(0) = 0,  y(T) = 0
+
+    Pontryagin: ``lambda_x = 1``, ``lambda_y' = -1``, and ``H_theta = 0`` gives
+    ``tan(theta) = lambda_y = T/2 - t`` (symmetric about ``T/2``, where ``y`` peaks).  With
+    ``w = T/2 - t``, ``y = sqrt(1 + (T/2)**2) - sqrt(1 + w**2)`` and, integrating
+    ``x' = 1/sqrt(1 + w**2) + y``::
+
+        x(T) = asinh(T/2) + (T/2) sqrt(1 + (T/2)**2)     (T = 2: asinh(1) + sqrt(2))
+
+    ``x(T)`` is free, and guessed constant at 0 its dynamics (``x' = 1`` at ``theta = 0``) are
+    violated everywhere: from that guess the SQP's first step sent ``theta`` to ``-pi`` and
+    ended at worse local optima (0.6 ... 2.17) on all six schemes, which the propagated default
+    guess (:mod:`octrans.guess`) removes.
+    """
+    p = oc.Problem("zermelo-max-distance")
+    p.description = "Zermelo's boat in a linear current, maximum range back to the bank"
+    x = p.state("x", initial=0.0)
+    y = p.state("y", initial=0.0, final=0.0)
+    theta = p.control("theta", bounds=(-math.pi, math.pi))
+    p.final_time(final_time)
+    p.dynamics({x: np.cos(theta) + y, y: np.sin(theta)})
+    p.maximize(p.final(x))
+    return p
+
+
 @with_optimum("moon-lander", lambda h0, v0, gravity, thrust_max: moon_lander_optimum(h0, v0, gravity, thrust_max))
 def moon_lander(h0: float = 10.0, v0: float = -2.0, gravity: float = 1.5, thrust_max: float = 3.0) -> oc.Problem:
     r"""Minimum-fuel soft landing on the Moon (Meditch, *IEEE Trans. Autom. Control* 9 (1964)
@@ -551,6 +590,14 @@ SUITE: dict[str, dict] = {
                   "(the synthesis in the docstring)",
         "digits": 16,
         "kind": "bang-bang",
+    },
+    "zermelo-max-distance": {
+        "factory": "octrans_textbook.suite:zermelo_max_distance",
+        "reference": zermelo_max_distance_optimum(),
+        "source": "Zermelo's problem in a linear current (Bryson & Ho 1975, Sec. 2.7), maximum range "
+                  "with y(T) = 0, T = 2: x(T) = asinh(1) + sqrt(2); analytic (Pontryagin, in the docstring)",
+        "digits": 16,
+        "kind": "free-final-state",
     },
     "moon-lander": {
         "factory": "octrans_textbook.suite:moon_lander",
