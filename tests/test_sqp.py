@@ -1,6 +1,8 @@
 """Our SQP and its parts, against independently known answers."""
 import math
+import sys
 import time
+import types
 
 import casadi as ca
 import numpy as np
@@ -12,6 +14,8 @@ from octrans.nlp import NLP, Layout
 from octrans.solvers.convexify import Convexifier, DefinitenessTest, is_positive_definite
 from octrans.solvers.qp import INF, FaceKKT, OSQPBackend, primal_active_set, primal_dual_active_set, qp_residual
 from octrans.solvers.sqp import SQP
+from octrans.solvers.sqp.settings import SQPSettings
+from octrans.solvers.sqp.termination import STALL_ITERATIONS, Termination
 
 
 def hs071(**options):
@@ -988,6 +992,31 @@ def test_a_qp_solution_that_leaves_augmented_lagrangian_bounds_is_solved_again_w
     assert sq.stats["resettled_qps"] > 0
 
 
+def _stall_run(kkts):
+    """The iteration (or None) at which :class:`Termination` calls a stall over iterates with
+    these scaled KKT errors, and the point it would then return."""
+    term = Termination(SQPSettings(), ev=None)
+    points = [types.SimpleNamespace(kkt=types.SimpleNamespace(max=v)) for v in kkts]
+    for k, it in enumerate(points):
+        assert term.check(it, k, barrier_recent=False) is None
+        if term.stalled(k):
+            return k, term.finish(it, "stalled")
+    return None, None
+
+
+def test_a_stall_among_acceptable_points_stops_at_the_best_of_them():
+    """KKT errors that wander between 1e-7 and 3e-7 (the tumour problem's trapezoidal run did
+    from its 31st iteration to the limit) stop the SQP STALL_ITERATIONS after the first of them,
+    at the best one, as ``acceptable``; a linear convergence at rate 0.85 (10x in 15 steps) from
+    1e-5 is not a stall, nor are iterates above acceptable_tol."""
+    wander = [1e-3, 1e-4, *(2e-7 + 1e-7 * math.sin(k) for k in range(40))]
+    k, (point, status) = _stall_run(wander)
+    assert k == 2 + STALL_ITERATIONS and status == "acceptable"
+    assert point.kkt.max == min(wander[: k + 1])
+    assert _stall_run([1e-5 * 0.85 ** k for k in range(40)])[0] is None  # ends at 1.8e-8 > tol
+    assert _stall_run([2e-5] * 60)[0] is None
+
+
 @pytest.mark.slow
 def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
     """The tumour anti-angiogenesis problem (GPOPS-II's example): states ~1e4, objective
@@ -998,7 +1027,9 @@ def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
     is a matter of rounding on this singular arc (measured: ``optimal`` in 40 and in 93
     iterations, ``optimal_inaccurate`` at 150, after changes that moved the iterates at the
     level of rounding; with QPs solved exactly by Clarabel it does not terminate in 300), so
-    the test asserts the objective, not the status."""
+    the test asserts the objective, not the status.  From the propagated default guess (session
+    30) its KKT error wanders between 1e-8 and 5e-6 from iteration 31 on; the stall rule stops
+    it ``optimal_inaccurate`` at 52 (measured) instead of at the limit."""
     p = oc.problem("tumor-anti-angiogenesis")
     ip = oc.solve(p, "trapezoidal", nodes=200, solver_options={"tol": 1e-12})
     sq = oc.solve(p, "trapezoidal", nodes=200, solver="sqp", solver_options={"max_iter": 150})
@@ -1144,16 +1175,34 @@ def test_a_line_search_failed_in_the_smallest_box_at_an_infeasible_point_restore
     made inconsistent (the violation 0.146 throughout), and the SQP ended 'line_search_failed'
     with the trapezoidal rule and Hermite-Simpson.  A restoration phase there instead: the
     SQP reaches IPOPT's optimum of the same NLP (IPOPT at tol 1e-12; measured within 1e-10), and
-    the suite's reference to the schemes' accuracy on 50 nodes (measured 4.2e-5 and 1.2e-5)."""
+    the suite's reference to the schemes' accuracy on 50 nodes (measured 4.2e-5 and 1.2e-5).
+    That was the default guess before session 30, the states constant at their initial values;
+    from today's, the states integrated under the guessed control (:mod:`octrans.guess`), the
+    SQP needs no restoration and reaches the same optimum."""
     from octrans_textbook.suite import relative_error
 
-    p = oc.problem("batch-reactor")
-    ipopt = oc.solve(p, scheme, solver_options={"tol": 1e-12})
-    sol = oc.solve(p, scheme, solver="sqp")
+    ipopt = oc.solve(oc.problem("batch-reactor"), scheme, solver_options={"tol": 1e-12})
+    sol = oc.solve(_batch_reactor(guess_x1=1.0, guess_x2=0.0), scheme, solver="sqp")
     assert sol.status == oc.Status.OPTIMAL, sol.message
     assert sol.stats["restoration_phases"] >= 1
     assert sol.objective == pytest.approx(ipopt.objective, rel=1e-8)
     assert relative_error("batch-reactor", sol.objective) < 1e-4
+    default = oc.solve(oc.problem("batch-reactor"), scheme, solver="sqp")
+    assert default.status == oc.Status.OPTIMAL, default.message
+    assert default.objective == pytest.approx(ipopt.objective, rel=1e-8)
+
+
+def _batch_reactor(guess_x1: float, guess_x2: float) -> oc.Problem:
+    """The suite's batch reactor (``octrans_textbook.applications.batch_reactor``) with its
+    states' guesses given."""
+    p = oc.Problem("batch-reactor")
+    x1 = p.state("x1", initial=1.0, guess=guess_x1)
+    x2 = p.state("x2", initial=0.0, guess=guess_x2)
+    u = p.control("u", bounds=(0.0, 5.0))
+    p.final_time(1.0)
+    p.dynamics({x1: -(u + u**2 / 2.0) * x1, x2: u * x1})
+    p.maximize(p.final(x2))
+    return p
 
 
 def test_a_full_step_of_a_shifted_qp_is_extended_while_the_objective_keeps_falling():
@@ -1172,15 +1221,22 @@ def test_a_full_step_of_a_shifted_qp_is_extended_while_the_objective_keeps_falli
 
 
 @pytest.mark.parametrize("scheme", ["trapezoidal", "lgl"])
-def test_constraint_rows_with_large_gradients_are_scaled_as_ipopt_scales_them(scheme):
+def test_constraint_rows_with_large_gradients_are_scaled_as_ipopt_scales_them(scheme, monkeypatch):
     """Orbit raising in SI units: the radial velocity's defect rows have gradients of 1.4e4 at
     the guess beside others of 3e-5.  Unscaled, OSQP's QPs ended solved_inaccurate with
     multipliers up to 1e15, and the SQP ended optimal_inaccurate after 83 iterations
     (trapezoidal) and 'infeasible' after 31 s (LGL), where IPOPT solves both in 10.  With
     those rows scaled to a gradient of 100 (IPOPT's gradient-based scaling,
-    max_constraint_gradient), both reach IPOPT's optimum in 14 and 17 iterations."""
+    max_constraint_gradient), both reach IPOPT's optimum in 14 and 17 iterations.
+
+    Measured from the constant guess of ``theta`` and ``m`` (the default before session 30, kept
+    here with the propagation of :mod:`octrans.guess` switched off): from the propagated guess
+    the SQP converges on LGL too (17 iterations) but to another local optimum of the NLP, 5.3e-5
+    below, with ``alpha`` on its bound ``pi`` at one segment boundary (IPOPT started there stays;
+    ``verify()`` fails it: docs/solvers.md, session 30)."""
     from octrans_textbook.applications import orbit_raising_si
 
+    monkeypatch.setattr(sys.modules["octrans.problem"], "propagate", lambda f, states, specs, *args: specs)
     p = orbit_raising_si()
     ip = oc.solve(p, scheme, solver="ipopt")
     sq = oc.solve(p, scheme, solver="sqp")

@@ -44,7 +44,8 @@ STATUS_MAP = {
 
 MESSAGES = {
     "converged": "SQP converged: scaled KKT residuals below tol",
-    "acceptable": "SQP stopped at an acceptable point (KKT residuals below acceptable_tol, not tol)",
+    "acceptable": ("SQP stopped at an acceptable point (KKT residuals below acceptable_tol, not tol: "
+                   "a stall, a limit or a failed line search)"),
     "infeasible": ("SQP converged to a point that locally minimises the constraint violation "
                    "(the linearised constraints cannot be satisfied)"),
     "max_iterations": "SQP reached max_iter",
@@ -106,8 +107,8 @@ class SQPRun:
             if self.termination.converged is it and self.barrier.on:  # converged with the barrier
                 self.drop_barrier(k, search)  # on: a few plain SQP steps on the true bounds finish
             self.feasible_seen = self.feasible_seen or self.ev.violation(it.g) <= self.s.tol
-            if k == self.s.max_iter or time.perf_counter() - t_start > self.s.time_limit:
-                status = "max_iterations" if k == self.s.max_iter else "time_limit"
+            status = self.stopped(k, t_start)
+            if status is not None:
                 break
             step = self.steps.compute(it, self.barrier, self.trust, t_start)
             if isinstance(step, Restored):
@@ -132,8 +133,17 @@ class SQPRun:
             if self.steps.elastic_streak > ELASTIC_STREAK_MAX:
                 status = "infeasible"
                 break
-        it, status = self.termination.finish(it, status)
+        it, status = self.termination.finish(it, status or "max_iterations")
         return self.result(it, status, k, t_start)
+
+    def stopped(self, k: int, t_start: float) -> str | None:
+        """Why the iteration stops before step ``k``: a limit, or a stall among acceptable
+        points (:meth:`.termination.Termination.stalled`); None to go on."""
+        if k == self.s.max_iter:
+            return "max_iterations"
+        if time.perf_counter() - t_start > self.s.time_limit:
+            return "time_limit"
+        return "stalled" if self.termination.stalled(k) else None
 
     def globalisation(self, it: Iterate) -> FilterSearch | MeritSearch:
         soc = self.s.second_order_correction
@@ -221,6 +231,8 @@ class SQPRun:
             # 3e-5 after iterates feasible to 1e-9, its elastic QPs at |y| ~ 1e15)
             code = "qp_failed"
         status = STATUS_MAP[code]
+        if code == "acceptable":
+            extra += f" (KKT error {it.kkt.max:.1e}, tol {self.s.tol:.0e})"
         if status != Status.OPTIMAL:
             extra += self.inaccurate_qp_advice()
         wall = time.perf_counter() - t_start

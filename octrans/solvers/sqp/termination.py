@@ -1,6 +1,8 @@
 """When the SQP stops, and at which of the points it met."""
 from __future__ import annotations
 
+import math
+
 from .iterate import Evaluator, Iterate
 from .settings import SQPSettings
 
@@ -12,11 +14,19 @@ STEPS_AFTER_BARRIER = 5
 STEPS_AFTER_JUST, JUST = 2, 0.1
 #: the extra steps end early once they reduce the KKT error by this factor
 IMPROVED = 0.1
+#: this many consecutive iterates below ``acceptable_tol``, the best KKT error not reduced by
+#: IMPROVED among them, is a stall: the SQP stops at the best of them (IPOPT's
+#: ``acceptable_iter`` = 15, Wächter & Biegler 2006, Sec. 3.8, with a progress test added so that
+#: a slow linear convergence is not cut short).  Measured on the tumour problem (trapezoidal 200,
+#: from the propagated guess): KKT 1e-8 ... 5e-6 from iteration 31 to the limit at 300, the QP
+#: multipliers inaccurate on the singular arc (docs/solvers.md, session 30)
+STALL_ITERATIONS = 15
 
 
 class Termination:
     """The convergence test on the scaled KKT residuals, with the converged point kept while a
-    few more steps may improve it, and the best acceptable point kept for an early stop.
+    few more steps may improve it, and the best acceptable point kept for an early stop (after
+    a stall, :meth:`stalled`, or at a limit).
 
     With the objective and rows scaled (:func:`.run.objective_scale`,
     :meth:`.iterate.Evaluator.scale_rows`) the test is IPOPT's: ``tol`` on the
@@ -29,7 +39,10 @@ class Termination:
         self.ev = ev
         self.converged: Iterate | None = None  # the first point below tol, while extra steps run
         self.deadline = 0
-        self.acceptable: Iterate | None = None
+        self.acceptable: Iterate | None = None  # the best point below acceptable_tol
+        self.acceptable_since: int | None = None  # start of the current run of acceptable points
+        self.improved_at = 0  # the last iteration that cut the best acceptable KKT error by IMPROVED
+        self.improved_kkt = math.inf  # the best acceptable KKT error at that iteration
 
     def check(self, it: Iterate, k: int, barrier_recent: bool) -> Iterate | None:
         """The point to return as converged at iteration ``k``, or None to go on.
@@ -38,8 +51,7 @@ class Termination:
         kkt = it.kkt.max
         if self.converged is not None and (kkt < IMPROVED * self.converged.kkt.max or k >= self.deadline):
             return self.converged if kkt >= self.converged.kkt.max else it
-        if kkt <= self.acceptable_tol:
-            self.acceptable = it
+        self.note_acceptable(it, k, barrier_recent)
         if kkt <= self.tol and self.converged is None and self.ev.unscaled_kkt(it).max <= self.acceptable_tol:
             if not (barrier_recent or (kkt > JUST * self.tol and k > 0)):
                 return it
@@ -47,13 +59,35 @@ class Termination:
             self.deadline = k + (STEPS_AFTER_BARRIER if barrier_recent else STEPS_AFTER_JUST)
         return None
 
+    def note_acceptable(self, it: Iterate, k: int, barrier_recent: bool):
+        """Keep the best point below ``acceptable_tol`` and the run of them (not with the barrier
+        on: its subproblem's points are not the problem's)."""
+        kkt = it.kkt.max
+        if kkt > self.acceptable_tol or barrier_recent:
+            self.acceptable_since = None
+            return
+        if self.acceptable_since is None:
+            self.acceptable_since = k
+        if self.acceptable is None or kkt < self.acceptable.kkt.max:
+            self.acceptable = it
+        if kkt < IMPROVED * self.improved_kkt:
+            self.improved_at, self.improved_kkt = k, kkt
+
+    def stalled(self, k: int) -> bool:
+        """The last :data:`STALL_ITERATIONS` iterates acceptable, none improving the best by
+        :data:`IMPROVED`, and no converged point awaiting its extra steps."""
+        return self.converged is None and self.acceptable_since is not None \
+            and k - self.acceptable_since >= STALL_ITERATIONS and k - self.improved_at >= STALL_ITERATIONS
+
     def finish(self, it: Iterate, status: str) -> tuple[Iterate, str]:
         """The point and status to return after the iteration stopped with ``status``."""
         if status == "converged":
             return it, status
         if self.converged is not None:  # stopped during the extra steps: the converged point
             return self.converged, "converged"
+        if status == "stalled":
+            return self.acceptable, "acceptable"
         if status in ("max_iterations", "time_limit", "line_search_failed") and self.acceptable is not None \
-                and self.acceptable.kkt.max < it.kkt.max:
+                and self.acceptable.kkt.max <= it.kkt.max:
             return self.acceptable, "acceptable"
         return it, status
