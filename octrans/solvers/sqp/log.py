@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import sys
 
-HISTORY_KEYS = ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit", "qp_status", "qp_iter", "hessian")
+HISTORY_KEYS = ("obj", "inf_pr", "inf_du", "compl", "alpha", "merit", "qp_status", "qp_iter", "qp_polished",
+                "hessian")
 
 
 class IterationLog:
@@ -25,9 +26,14 @@ class IterationLog:
 
     def record(self, it, alpha, merit, qp, hessian: str):
         values = (it.f, it.kkt.primal, it.kkt.stationarity, it.kkt.complementarity, alpha, merit,
-                  qp.status if qp else "", qp.iterations if qp else 0, hessian)
+                  qp.status if qp else "", qp.iterations if qp else 0, bool(qp and qp.polished), hessian)
         for key, value in zip(HISTORY_KEYS, values):
             self.history[key].append(value)
+
+    def unpolished(self, last: int) -> int:
+        """How many of the last ``last`` iterations' QPs were not finished by an active-set
+        polish or face step (their solutions OSQP's alone, accurate to its tolerance only)."""
+        return sum(not polished for polished in self.history["qp_polished"][-last:])
 
     def final(self, k, it, penalty_term: float):
         """The line of the point returned as converged."""

@@ -18,7 +18,7 @@ from .iterate import Evaluator, Iterate
 from .log import IterationLog
 from .settings import SQPSettings
 from .steps import Restored, Step, StepComputer, Stop
-from .termination import Termination
+from .termination import STALL_ITERATIONS, Termination
 from .trust import TrustBox
 
 #: this many elastic iterations in a row: locally infeasible
@@ -138,12 +138,12 @@ class SQPRun:
 
     def stopped(self, k: int, t_start: float) -> str | None:
         """Why the iteration stops before step ``k``: a limit, or a stall among acceptable
-        points (:meth:`.termination.Termination.stalled`); None to go on."""
+        points on inexact QPs (:meth:`.termination.Termination.stalled`); None to go on."""
         if k == self.s.max_iter:
             return "max_iterations"
         if time.perf_counter() - t_start > self.s.time_limit:
             return "time_limit"
-        return "stalled" if self.termination.stalled(k) else None
+        return "stalled" if self.termination.stalled(k, self.log.unpolished(STALL_ITERATIONS)) else None
 
     def globalisation(self, it: Iterate) -> FilterSearch | MeritSearch:
         soc = self.s.second_order_correction

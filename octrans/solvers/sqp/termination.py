@@ -15,12 +15,16 @@ STEPS_AFTER_JUST, JUST = 2, 0.1
 #: the extra steps end early once they reduce the KKT error by this factor
 IMPROVED = 0.1
 #: this many consecutive iterates below ``acceptable_tol``, the best KKT error not reduced by
-#: IMPROVED among them, is a stall: the SQP stops at the best of them (IPOPT's
-#: ``acceptable_iter`` = 15, Wächter & Biegler 2006, Sec. 3.8, with a progress test added so that
-#: a slow linear convergence is not cut short).  Measured on the tumour problem (trapezoidal 200,
-#: from the propagated guess): KKT 1e-8 ... 5e-6 from iteration 31 to the limit at 300, the QP
-#: multipliers inaccurate on the singular arc (docs/solvers.md, session 30)
-STALL_ITERATIONS = 15
+#: IMPROVED among them and at least STALL_UNPOLISHED of their QPs solved by OSQP alone (not
+#: polished), is a stall: the SQP stops at the best of them (IPOPT's ``acceptable_iter`` = 15,
+#: Wächter & Biegler 2006, Sec. 3.8, with a progress test added so that a slow linear convergence
+#: is not cut short, and the inexact QPs so that only a stall at the QPs' own accuracy is).
+#: Measured on the tumour problem (trapezoidal 200, from the propagated guess): KKT 1e-8 ... 5e-6
+#: from iteration 31 to the limit at 300, most QPs unpolished on the singular arc.  Without the
+#: QP test, the hang glider (LGR 40 x 5) and catalyst mixing (LG 40 x 5), whose QPs are polished,
+#: were cut at 115 and 46 iterations, short of convergence at 149 and 106 (docs/solvers.md,
+#: session 30)
+STALL_ITERATIONS, STALL_UNPOLISHED = 15, 0.5
 
 
 class Termination:
@@ -73,11 +77,13 @@ class Termination:
         if kkt < IMPROVED * self.improved_kkt:
             self.improved_at, self.improved_kkt = k, kkt
 
-    def stalled(self, k: int) -> bool:
+    def stalled(self, k: int, unpolished: int) -> bool:
         """The last :data:`STALL_ITERATIONS` iterates acceptable, none improving the best by
-        :data:`IMPROVED`, and no converged point awaiting its extra steps."""
+        :data:`IMPROVED`, ``unpolished`` of their QPs (OSQP's solutions alone) at least
+        :data:`STALL_UNPOLISHED` of them, and no converged point awaiting its extra steps."""
         return self.converged is None and self.acceptable_since is not None \
-            and k - self.acceptable_since >= STALL_ITERATIONS and k - self.improved_at >= STALL_ITERATIONS
+            and k - self.acceptable_since >= STALL_ITERATIONS and k - self.improved_at >= STALL_ITERATIONS \
+            and unpolished >= STALL_UNPOLISHED * STALL_ITERATIONS
 
     def finish(self, it: Iterate, status: str) -> tuple[Iterate, str]:
         """The point and status to return after the iteration stopped with ``status``."""
