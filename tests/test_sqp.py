@@ -1005,16 +1005,16 @@ def _stall_run(kkts, unpolished=STALL_ITERATIONS):
     return None, None
 
 
-def test_a_stall_among_acceptable_points_on_inexact_qps_stops_at_the_best_of_them():
+def test_a_stall_among_acceptable_points_on_inexact_qps_stops_there():
     """KKT errors that wander between 1e-7 and 3e-7 over unpolished QPs (the tumour problem's
     trapezoidal run did from its 31st iteration to the limit) stop the SQP STALL_ITERATIONS after
-    the first of them, at the best one, as ``acceptable``.  Not a stall: the same over polished
+    the first of them, at the last one, as ``acceptable``.  Not a stall: the same over polished
     QPs (the hang glider with LGR wanders so and converges later), a linear convergence at rate
     0.85 (10x in 15 steps) from 1e-5, iterates above acceptable_tol."""
     wander = [1e-3, 1e-4, *(2e-7 + 1e-7 * math.sin(k) for k in range(40))]
     k, (point, status) = _stall_run(wander)
     assert k == 2 + STALL_ITERATIONS and status == "acceptable"
-    assert point.kkt.max == min(wander[: k + 1])
+    assert point.kkt.max == wander[k]
     assert _stall_run(wander, unpolished=STALL_ITERATIONS // 2 - 1)[0] is None
     assert _stall_run([1e-5 * 0.85 ** k for k in range(40)])[0] is None  # ends at 1.8e-8 > tol
     assert _stall_run([2e-5] * 60)[0] is None

@@ -14,9 +14,9 @@ STEPS_AFTER_BARRIER = 5
 STEPS_AFTER_JUST, JUST = 2, 0.1
 #: the extra steps end early once they reduce the KKT error by this factor
 IMPROVED = 0.1
-#: this many consecutive iterates below ``acceptable_tol``, the best KKT error not reduced by
+#: this many consecutive iterates below ``acceptable_tol``, the KKT error not reduced by
 #: IMPROVED among them and at least STALL_UNPOLISHED of their QPs solved by OSQP alone (not
-#: polished), is a stall: the SQP stops at the best of them (IPOPT's ``acceptable_iter`` = 15,
+#: polished), is a stall: the SQP stops at the last of them (IPOPT's ``acceptable_iter`` = 15,
 #: Wächter & Biegler 2006, Sec. 3.8, with a progress test added so that a slow linear convergence
 #: is not cut short, and the inexact QPs so that only a stall at the QPs' own accuracy is).
 #: Measured on the tumour problem (trapezoidal 200, from the propagated guess): KKT 1e-8 ... 5e-6
@@ -29,8 +29,8 @@ STALL_ITERATIONS, STALL_UNPOLISHED = 15, 0.5
 
 class Termination:
     """The convergence test on the scaled KKT residuals, with the converged point kept while a
-    few more steps may improve it, and the best acceptable point kept for an early stop (after
-    a stall, :meth:`stalled`, or at a limit).
+    few more steps may improve it, and the last acceptable point kept for a stop at a limit (or
+    after a stall, :meth:`stalled`, at the last of its acceptable points).
 
     With the objective and rows scaled (:func:`.run.objective_scale`,
     :meth:`.iterate.Evaluator.scale_rows`) the test is IPOPT's: ``tol`` on the
@@ -43,10 +43,10 @@ class Termination:
         self.ev = ev
         self.converged: Iterate | None = None  # the first point below tol, while extra steps run
         self.deadline = 0
-        self.acceptable: Iterate | None = None  # the best point below acceptable_tol
+        self.acceptable: Iterate | None = None  # the last point below acceptable_tol
         self.acceptable_since: int | None = None  # start of the current run of acceptable points
-        self.improved_at = 0  # the last iteration that cut the best acceptable KKT error by IMPROVED
-        self.improved_kkt = math.inf  # the best acceptable KKT error at that iteration
+        self.improved_at = 0  # the last iteration that cut the acceptable KKT error by IMPROVED
+        self.improved_kkt = math.inf  # the KKT error at that iteration
 
     def check(self, it: Iterate, k: int, barrier_recent: bool) -> Iterate | None:
         """The point to return as converged at iteration ``k``, or None to go on.
@@ -64,21 +64,21 @@ class Termination:
         return None
 
     def note_acceptable(self, it: Iterate, k: int, barrier_recent: bool):
-        """Keep the best point below ``acceptable_tol`` and the run of them (not with the barrier
-        on: its subproblem's points are not the problem's)."""
+        """Keep the last point below ``acceptable_tol``, and the run of them with the progress in
+        it (not with the barrier on: its subproblem's points are not the problem's)."""
         kkt = it.kkt.max
+        if kkt <= self.acceptable_tol:
+            self.acceptable = it
         if kkt > self.acceptable_tol or barrier_recent:
             self.acceptable_since = None
             return
         if self.acceptable_since is None:
             self.acceptable_since = k
-        if self.acceptable is None or kkt < self.acceptable.kkt.max:
-            self.acceptable = it
         if kkt < IMPROVED * self.improved_kkt:
             self.improved_at, self.improved_kkt = k, kkt
 
     def stalled(self, k: int, unpolished: int) -> bool:
-        """The last :data:`STALL_ITERATIONS` iterates acceptable, none improving the best by
+        """The last :data:`STALL_ITERATIONS` iterates acceptable, none cutting the KKT error by
         :data:`IMPROVED`, ``unpolished`` of their QPs (OSQP's solutions alone) at least
         :data:`STALL_UNPOLISHED` of them, and no converged point awaiting its extra steps."""
         return self.converged is None and self.acceptable_since is not None \
@@ -91,8 +91,8 @@ class Termination:
             return it, status
         if self.converged is not None:  # stopped during the extra steps: the converged point
             return self.converged, "converged"
-        if status == "stalled":
-            return self.acceptable, "acceptable"
+        if status == "stalled":  # every point of the stall acceptable: the last
+            return it, "acceptable"
         if status in ("max_iterations", "time_limit", "line_search_failed") and self.acceptable is not None \
                 and self.acceptable.kkt.max <= it.kkt.max:
             return self.acceptable, "acceptable"
