@@ -294,11 +294,17 @@ def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, c
     (``oscillator-min-time``) led IPOPT with LGL (10 x 5) and the SQP with LG (10 x 5) to
     ``u = +1`` throughout at ``t_f = pi``, one unit from the target; the trapezoidal rule's
     solution from the same guess (IPOPT 104 iterations, the SQP 8) starts both to the optimum.
-    Where that first solve fails too, ``first`` is returned, its message saying so.
+    Where that first solve fails too, ``first`` is returned, its message saying so.  The
+    solver's time limit holds for the three solves together (Park–Ramirez with LG and the SQP
+    at ``time_limit=60`` took 112 s when each had its own: docs/solvers.md, session 30).
     """
     name = RESTART_SCHEME_FOR_TRAPEZOIDAL if scheme.name == RESTART_SCHEME else RESTART_SCHEME
     nodes = max(RESTART_MIN_NODES, int(np.unique(first.t).size))
-    start = _solve_once(ocp, registry.lookup("transcription", name)(nodes=nodes), nlp_solver, None, compile_mode)
+    start_solver = nlp_solver.with_time_spent(first.stats["wall_time"])
+    if start_solver is None:
+        first.message += " (the time limit was used up before a restart from a low-order solution could run)"
+        return first
+    start = _solve_once(ocp, registry.lookup("transcription", name)(nodes=nodes), start_solver, None, compile_mode)
     record = {"transcription": name, "nodes": nodes, "status": start.status.value,
               "iterations": start.stats.get("iterations"), "first_status": first.status.value,
               "first_iterations": first.stats.get("iterations")}
@@ -308,7 +314,14 @@ def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, c
         first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes as well, "
                           f"it ended {start.status.value}: the problem itself may be infeasible)")
         return first
-    sol = _solve_once(ocp, scheme, nlp_solver, start, compile_mode)
+    final_solver = start_solver.with_time_spent(start.stats["wall_time"])
+    if final_solver is None:
+        first.stats["infeasible_restart"] = record
+        _count_also(first, start)
+        first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes, the time "
+                          "limit was used up before the solve from that solution could run)")
+        return first
+    sol = _solve_once(ocp, scheme, final_solver, start, compile_mode)
     sol.stats["infeasible_restart"] = record
     _count_also(sol, first, start)
     sol.message = (f"from the default guess the solver stopped at a local minimiser of the constraint violation "

@@ -230,3 +230,20 @@ def test_a_cold_solve_stopped_at_a_local_minimiser_of_the_violation_starts_again
     assert restart["first_status"] == "infeasible"
     assert (restart["transcription"], restart["status"]) == ("trapezoidal", "optimal")
     assert "local minimiser of the constraint violation" in sol.message
+
+
+def test_the_restart_after_a_false_infeasible_runs_on_the_time_left():
+    """The restart from a low-order solution (above) is three solves; the solver's time limit
+    holds for them together: each later solve gets what the earlier ones left."""
+    from octrans.solvers.ipopt import Ipopt
+    from octrans.solvers.sqp import SQP
+
+    assert SQP(time_limit=60.0).with_time_spent(20.0).config.time_limit == pytest.approx(40.0)
+    assert Ipopt(max_wall_time=10.0).with_time_spent(4.0).settings["max_wall_time"] == pytest.approx(6.0)
+    assert SQP(time_limit=60.0).with_time_spent(61.0) is None
+    unlimited = SQP()
+    assert unlimited.with_time_spent(1e6) is unlimited
+    bang = SQP(preset="bang-bang", time_limit=60.0).with_time_spent(30.0)
+    assert bang.config == SQP(preset="bang-bang", time_limit=30.0).config
+    sol = oc.solve(oc.problem("oscillator-min-time"), "lg", solver="sqp", solver_options={"time_limit": 600.0})
+    assert sol.success and sol.stats["infeasible_restart"]["first_status"] == "infeasible"

@@ -14,6 +14,7 @@ To implement a new solver:
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -68,6 +69,17 @@ class NLPSolver(ABC):
         accuracy (:func:`octrans.solvers.duals.complementarity_gap`); None if it has no such
         tolerance or its solutions lie on their active bounds exactly."""
         return None
+
+    def with_time_spent(self, spent: float) -> NLPSolver | None:
+        """This solver with ``spent`` seconds taken off its time limit (``time_limit_option``),
+        for a solve that continues an earlier one (the restart after a false ``infeasible``);
+        itself when no limit is set, None when the limit is used up."""
+        option = self.time_limit_option
+        limit = self.settings.get(option) if option else None
+        if limit is None or not math.isfinite(float(limit)):
+            return self
+        left = float(limit) - spent
+        return type(self)(**{**self.settings, option: left}) if left > 0 else None
 
     @classmethod
     def map_status(cls, native: str) -> Status:
