@@ -302,31 +302,36 @@ def _restart_from_low_order(ocp, scheme: Transcription, nlp_solver: NLPSolver, c
     nodes = max(RESTART_MIN_NODES, int(np.unique(first.t).size))
     start_solver = nlp_solver.with_time_spent(first.stats["wall_time"])
     if start_solver is None:
-        first.message += " (the time limit was used up before a restart from a low-order solution could run)"
-        return first
+        return _restart_cut_short(first, "before the restart from a low-order solution could run")
     start = _solve_once(ocp, registry.lookup("transcription", name)(nodes=nodes), start_solver, None, compile_mode)
-    record = {"transcription": name, "nodes": nodes, "status": start.status.value,
-              "iterations": start.stats.get("iterations"), "first_status": first.status.value,
-              "first_iterations": first.stats.get("iterations")}
+    first.stats["infeasible_restart"] = record = {
+        "transcription": name, "nodes": nodes, "status": start.status.value, "iterations": start.stats.get("iterations"),
+        "first_status": first.status.value, "first_iterations": first.stats.get("iterations")}
+    if start.status is Status.TIME_LIMIT:
+        return _restart_cut_short(first, f"by the restart's solve with the {name} rule on {nodes} nodes", start)
     if not start.success:
-        first.stats["infeasible_restart"] = record
         _count_also(first, start)
         first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes as well, "
                           f"it ended {start.status.value}: the problem itself may be infeasible)")
         return first
     final_solver = start_solver.with_time_spent(start.stats["wall_time"])
     if final_solver is None:
-        first.stats["infeasible_restart"] = record
-        _count_also(first, start)
-        first.message += (f" (solved from the same guess with the {name} rule on {nodes} nodes, the time "
-                          "limit was used up before the solve from that solution could run)")
-        return first
+        return _restart_cut_short(first, f"after the restart's solve with the {name} rule on {nodes} nodes", start)
     sol = _solve_once(ocp, scheme, final_solver, start, compile_mode)
     sol.stats["infeasible_restart"] = record
     _count_also(sol, first, start)
     sol.message = (f"from the default guess the solver stopped at a local minimiser of the constraint violation "
                    f"({first.status.value}); solved again from the {name} solution on {nodes} nodes: {sol.message}")
     return sol
+
+
+def _restart_cut_short(first, when: str, *others):
+    """``first`` (``infeasible``) as ``time_limit``: the solver's time limit ran out, so its
+    local "infeasible" was not checked by :func:`_restart_from_low_order`."""
+    _count_also(first, *others)
+    first.status, first.success = Status.TIME_LIMIT, False
+    first.message += f" (the time limit was used up {when}: this 'infeasible' is unconfirmed)"
+    return first
 
 
 def _count_also(sol, *others) -> None:

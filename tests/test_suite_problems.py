@@ -232,9 +232,10 @@ def test_a_cold_solve_stopped_at_a_local_minimiser_of_the_violation_starts_again
     assert "local minimiser of the constraint violation" in sol.message
 
 
-def test_the_restart_after_a_false_infeasible_runs_on_the_time_left():
+def test_the_restart_after_a_false_infeasible_runs_on_the_time_left(monkeypatch):
     """The restart from a low-order solution (above) is three solves; the solver's time limit
-    holds for them together: each later solve gets what the earlier ones left."""
+    holds for them together: each later solve gets what the earlier ones left, and where nothing
+    is left the first solve's 'infeasible' comes back as ``time_limit``, unconfirmed."""
     from octrans.solvers.ipopt import Ipopt
     from octrans.solvers.sqp import SQP
 
@@ -247,3 +248,7 @@ def test_the_restart_after_a_false_infeasible_runs_on_the_time_left():
     assert bang.config == SQP(preset="bang-bang", time_limit=30.0).config
     sol = oc.solve(oc.problem("oscillator-min-time"), "lg", solver="sqp", solver_options={"time_limit": 600.0})
     assert sol.success and sol.stats["infeasible_restart"]["first_status"] == "infeasible"
+    monkeypatch.setattr(SQP, "with_time_spent", lambda self, spent: None)  # the limit used up
+    cut = oc.solve(oc.problem("oscillator-min-time"), "lg", solver="sqp", solver_options={"time_limit": 600.0})
+    assert cut.status == oc.Status.TIME_LIMIT and not cut.success
+    assert "unconfirmed" in cut.message
