@@ -1020,6 +1020,27 @@ def test_a_stall_among_acceptable_points_on_inexact_qps_stops_there():
     assert _stall_run([2e-5] * 60)[0] is None
 
 
+@pytest.mark.parametrize("scheme", ["trapezoidal", "hermite-simpson"])
+def test_an_objective_of_tiny_gradient_is_scaled_up(scheme):
+    """The batch reactor in small units (x1(0) = 1e-6 mol/L, time in seconds, the yield x2
+    given its scale 1e-6): the objective's gradient on the scaled variables is 1e-6, and the
+    absolute tol then let the SQP stop 'optimal' 5.8 % short (trapezoidal) and
+    'optimal_inaccurate' 4.8 % short (HS).  Scaled up to gradient 1 (MIN_GRADIENT) it reaches
+    IPOPT's optimum, 8-9 iterations (measured 4.8e-7 above it: IPOPT's complementarity gap)."""
+    p = oc.Problem("batch-small-units")
+    x1 = p.state("x1", initial=1e-6)
+    x2 = p.state("x2", initial=0.0, scale=1e-6)
+    w = p.control("w", bounds=(0.0, 5.0 / 3600.0))
+    p.final_time(3600.0)
+    p.dynamics({x1: -(w + 1800.0 * w**2) * x1, x2: w * x1})
+    p.maximize(p.final(x2))
+    ip = oc.solve(p, scheme, solver_options={"tol": 1e-12})
+    sq = oc.solve(p, scheme, solver="sqp")
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.stats["objective_scale"] == pytest.approx(1e6, rel=1e-6)
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+
+
 @pytest.mark.slow
 def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
     """The tumour anti-angiogenesis problem (GPOPS-II's example): states ~1e4, objective

@@ -58,17 +58,31 @@ MESSAGES = {
 }
 
 
+#: an objective whose gradient at the guess is everywhere below this is scaled up to gradient 1.
+#: The batch reactor in 1e-6 mol/L with its yield given its scale (gradient 1e-6 on the scaled
+#: variables) ended `optimal` 5.8 % short (trapezoidal) and `optimal_inaccurate` 0.5-4.8 % short,
+#: the absolute tol meeting a reduced gradient that small (docs/solvers.md, session 30).  The
+#: suite's and the tether's smallest nonzero gradients at their guesses are 3.4e-3 (an O(1)
+#: integrand on 200 nodes), so none of them is scaled up
+MIN_GRADIENT = 1e-4
+
+
 def objective_scale(nlp: NLP, max_gradient: float) -> float:
     """The factor on the objective that brings its gradient at the guess down to at most
     ``max_gradient`` (IPOPT's gradient-based scaling, Wächter & Biegler 2006, Sec. 3.8;
-    ``nlp_scaling_max_gradient``); 1 where the gradient is smaller or not finite."""
+    ``nlp_scaling_max_gradient``), or up to 1 where it is below :data:`MIN_GRADIENT`; 1 where it
+    is in between, zero or not finite."""
     z0 = np.clip(np.asarray(nlp.z0, float), nlp.lbz, nlp.ubz)
     try:
         grad = np.asarray(nlp.functions.grad_f(z0)[1], float).ravel()
     except RuntimeError:
         return 1.0
     gmax = float(np.max(np.abs(grad), initial=0.0))
-    return max_gradient / gmax if math.isfinite(gmax) and gmax > max_gradient else 1.0
+    if not math.isfinite(gmax) or gmax == 0.0:
+        return 1.0
+    if gmax < MIN_GRADIENT:
+        return 1.0 / gmax
+    return max_gradient / gmax if gmax > max_gradient else 1.0
 
 
 class SQPRun:
