@@ -21,6 +21,7 @@ import math
 import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.interpolate import interp1d
 
 #: points of normalised time on which a propagated guess is kept (linear interpolation between)
 GRID = 101
@@ -70,6 +71,7 @@ def _integrate(f, X, U, p_guess, free, t0, tf, limits) -> np.ndarray | None:
     the integration fails, gives NaN, passes ``limits`` (a terminal event) or runs out of
     :data:`MAX_EVALUATIONS`."""
     tau = np.linspace(0.0, 1.0, X.shape[1])
+    states, controls = interp1d(tau, X, axis=1, assume_sorted=True), interp1d(tau, U, axis=1, assume_sorted=True)
     p = np.asarray(p_guess, float)
     span = tf - t0
     calls = [0]
@@ -78,10 +80,9 @@ def _integrate(f, X, U, p_guess, free, t0, tf, limits) -> np.ndarray | None:
         calls[0] += 1
         if calls[0] > MAX_EVALUATIONS:
             raise _Abandoned
-        x = np.array([np.interp(s, tau, row) for row in X])
+        x = states(s)
         x[free] = y
-        u = np.array([np.interp(s, tau, row) for row in U])
-        return span * np.asarray(f(x, u, p, t0 + s * span), float).ravel()[free]
+        return span * np.asarray(f(x, controls(s), p, t0 + s * span), float).ravel()[free]
 
     def blowup(s, y):
         return 1.0 - np.max(np.abs(y) / limits)

@@ -1053,7 +1053,7 @@ def test_an_objective_of_large_gradient_is_scaled_to_the_sqps_constants():
     level of rounding; with QPs solved exactly by Clarabel it does not terminate in 300), so
     the test asserts the objective, not the status.  From the propagated default guess (session
     30) its KKT error wanders between 1e-8 and 5e-6 from iteration 31 on; the stall rule stops
-    it ``optimal_inaccurate`` at 55 (measured) instead of at the limit."""
+    it ``optimal_inaccurate`` at 53 (measured) instead of at the limit."""
     p = oc.problem("tumor-anti-angiogenesis")
     ip = oc.solve(p, "trapezoidal", nodes=200, solver_options={"tol": 1e-12})
     sq = oc.solve(p, "trapezoidal", nodes=200, solver="sqp", solver_options={"max_iter": 150})

@@ -147,7 +147,7 @@ class SQPRun:
             if self.steps.elastic_streak > ELASTIC_STREAK_MAX:
                 status = "infeasible"
                 break
-        it, status = self.termination.finish(it, status or "max_iterations")
+        it, status = self.termination.finish(it, status)
         return self.result(it, status, k, t_start)
 
     def stopped(self, k: int, t_start: float) -> str | None:

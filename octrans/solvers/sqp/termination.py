@@ -45,8 +45,8 @@ class Termination:
         self.deadline = 0
         self.acceptable: Iterate | None = None  # the last point below acceptable_tol
         self.acceptable_since: int | None = None  # start of the current run of acceptable points
-        self.improved_at = 0  # the last iteration that cut the acceptable KKT error by IMPROVED
-        self.improved_kkt = math.inf  # the KKT error at that iteration
+        self.improved_at = 0  # the run's start, or its last iteration that cut the KKT error by IMPROVED
+        self.improved_kkt = math.inf  # the KKT error there
 
     def check(self, it: Iterate, k: int, barrier_recent: bool) -> Iterate | None:
         """The point to return as converged at iteration ``k``, or None to go on.
@@ -72,10 +72,10 @@ class Termination:
         if kkt > self.acceptable_tol or barrier_recent:
             self.acceptable_since = None
             return
+        if self.acceptable_since is None or kkt < IMPROVED * self.improved_kkt:
+            self.improved_at, self.improved_kkt = k, kkt  # a run's progress is measured from its start
         if self.acceptable_since is None:
             self.acceptable_since = k
-        if kkt < IMPROVED * self.improved_kkt:
-            self.improved_at, self.improved_kkt = k, kkt
 
     def stalled(self, k: int, unpolished: int) -> bool:
         """The last :data:`STALL_ITERATIONS` iterates acceptable, none cutting the KKT error by
