@@ -11,8 +11,10 @@ from octrans_textbook.suite import SUITE, relative_error
 from scipy.optimize import brentq
 
 import octrans as oc
+from octrans.refinement import loop
 from octrans.refinement.local import HMesh, graded, place_jumps, refine_everywhere, refine_h
 from octrans.refinement.loop import STALL_RATIO
+from octrans.refinement.objective import richardson_error
 from octrans.refinement.switches import find_switches, has_singular_arc
 
 G = 9.80665
@@ -636,17 +638,76 @@ def test_singular_arcs_are_told_from_bang_bang_transitions():
     assert has_singular_arc(tether, tether._ocp) is False
 
 
-def test_a_mesh_whose_warm_start_fails_is_solved_from_the_initial_guess():
+@pytest.mark.parametrize("uninformative", [loop.UNINFORMATIVE, np.inf], ids=["far-off", "warm-fails"])
+def test_a_mesh_after_a_far_off_one_or_a_failed_warm_start_is_solved_from_the_initial_guess(
+        monkeypatch, uninformative):
     """The Alp rider (Betts 2010, pp. 163-165), HS: the 50-node solution (2525.9, an estimate of
-    1.7e3) starts IPOPT on the 295-node mesh far from any optimum (3000 iterations; here capped
-    at 200), and the refinement used to stop there, returning 2525.9.  That mesh is now solved
-    again from the initial guess (91 iterations, 2065.1) and the refinement goes on."""
+    5e2) starts IPOPT on the 295-node mesh far from any optimum (3000 iterations once; here
+    capped at 200; 1259 on the later default mesh, into another local optimum), and the
+    refinement used to stop there, returning 2525.9.  That mesh is now solved from the initial
+    guess (91 iterations, 2065.1) and the refinement goes on: first, since the estimate is above
+    ``UNINFORMATIVE``; and without that rule, after the warm start fails."""
+    monkeypatch.setattr(loop, "UNINFORMATIVE", uninformative)
+    calls = []
+    original = loop._warm_or_restarted
+
+    def counted(solve_on, scheme, previous, guess):
+        def solve(sch, start):
+            calls.append(start is previous)
+            return solve_on(sch, start)
+        return original(solve, scheme, previous, guess)
+
+    monkeypatch.setattr(loop, "_warm_or_restarted", counted)
     sol = oc.solve(oc.problem("alp-rider"), "hermite-simpson", tolerance=1e-6, max_mesh_iterations=2,
                    solver_options={"max_iter": 200})
     first, second = sol.mesh_history
+    assert first.max_error > 1.0 and calls == ([False] if np.isfinite(uninformative) else [True, False])
     assert not first.restarted and second.restarted and second.status == "optimal"
     assert second.size > first.size and second.objective < first.objective - 100.0
     assert sol.objective == second.objective and sol.status == oc.Status.OPTIMAL_INACCURATE
+
+
+def test_richardsons_rule_gives_the_error_of_the_last_objective():
+    """``J_h = J + c h^p``: from two meshes the error of the finer is ``(J_h - J_{h/2}) / (2^p - 1)``;
+    from three, the observed order replaces ``p`` where lower (relative to ``1 + |J|``)."""
+    J, c = 3.0, 1e-3
+    second_order = [J + c * h ** 2 for h in (1.0, 0.5, 0.25)]
+    assert richardson_error(second_order[:2], 2) == pytest.approx(c / 4 / (1 + second_order[1]), rel=1e-12)
+    assert richardson_error(second_order, 2) == pytest.approx(c / 16 / (1 + second_order[2]), rel=1e-9)
+    first_order = [J + c * h for h in (1.0, 0.5, 0.25)]
+    assert richardson_error(first_order, 2) == pytest.approx(c / 4 / (1 + first_order[2]), rel=1e-9)
+
+
+def test_the_trapezoidal_rule_halves_a_met_mesh_until_the_objective_is_confirmed():
+    """The minimum-time harmonic oscillator (``x'' = -x + u``, ``|u| <= 1``, analytic ``t_f =
+    4.8377168``) with the trapezoidal rule to 1e-6: its intervals' estimates met the tolerance on
+    451 nodes with ``t_f`` 2.1e-5 late, their equal phase lags adding up.  The met mesh is now
+    halved until Richardson's estimate of the objective's error meets the tolerance too (901,
+    then 1801 nodes), and the error of the objective is within 3 times that estimate."""
+    sol = oc.solve(oc.problem("oscillator-min-time"), "trapezoidal", tolerance=1e-6)
+    assert sol.status == oc.Status.OPTIMAL, sol.message
+    halved = [r for r in sol.mesh_history if r.halved and not np.isnan(r.objective_error)]
+    assert len(halved) >= 2 and halved[-1].objective_error <= 1e-6 < halved[0].objective_error
+    assert sol.mesh_history[-1] == halved[-1] and "Richardson" in sol.message
+    error = abs(sol.objective - 4.8377168) / (1 + sol.objective)
+    assert halved[-1].objective_error / 3 < error < 3 * halved[-1].objective_error
+    assert relative_error("oscillator-min-time", sol.objective) < 3e-6
+
+
+def test_an_objective_left_unconfirmed_by_max_nodes_is_said_so():
+    """The same oscillator within fewer nodes: at ``max_nodes=1000`` the halved 901-node mesh
+    leaves the objective's estimate above the tolerance, and the next would exceed the limit, so
+    the refinement ends ``optimal_inaccurate`` naming that estimate; at 800 the met 451-node mesh
+    cannot be halved at all, and its message says the objective is not checked."""
+    problem = oc.problem("oscillator-min-time")
+    short = oc.solve(problem, "trapezoidal", tolerance=1e-6, max_nodes=1000)
+    assert short.status == oc.Status.OPTIMAL_INACCURATE and short.mesh_history[-1].halved
+    estimate = short.mesh_history[-1].objective_error
+    assert estimate > 1e-6 and f"objective's error estimate {estimate:.2g} > 1e-06 (Richardson" in short.message
+    assert "max_nodes=1000" in short.message
+    unchecked = oc.solve(problem, "trapezoidal", tolerance=1e-6, max_nodes=800)
+    assert unchecked.status == oc.Status.OPTIMAL and not any(r.halved for r in unchecked.mesh_history)
+    assert "not checked: a halved mesh would exceed max_nodes=800" in unchecked.message
 
 
 def test_a_constrained_arc_counts_the_interpolated_controls_departure():

@@ -58,7 +58,12 @@ def refine_everywhere(mesh: HMesh, errors: np.ndarray, tolerance: float, order: 
     ``1 + MAX_POINTS_ADDED``), which keeps the mesh's grading, plus the jumps."""
     worst = float(np.max(errors)) if errors.size else 0.0
     factor = (worst / (SAFETY * tolerance)) ** (1.0 / order) if worst > 0 else 1.0
-    pieces = int(np.clip(np.ceil(factor), 2, 1 + MAX_POINTS_ADDED))
+    return split_intervals(mesh, errors, int(np.clip(np.ceil(factor), 2, 1 + MAX_POINTS_ADDED)), jumps)
+
+
+def split_intervals(mesh: HMesh, errors: np.ndarray, pieces: int, jumps: np.ndarray) -> HMesh:
+    """Every interval of ``mesh`` (whose estimate is ``errors``) split into ``pieces`` equal ones,
+    plus the ``jumps``."""
     nodes = np.unique(mesh.tau)
     fine = (nodes[:-1, None] + np.diff(nodes)[:, None] * np.arange(pieces)[None, :] / pieces).ravel()
     tau_new = place_jumps(np.append(fine, nodes[-1]), jumps)

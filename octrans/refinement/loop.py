@@ -2,7 +2,8 @@
 
 Each mesh is solved from the previous mesh's solution (interpolated onto the new mesh, and the
 solver given least-squares multipliers there), and again from the initial guess if that solve
-fails (:func:`_warm_or_restarted`); the error estimate of :mod:`.error` is raised,
+fails, or first from the initial guess where the previous solution is far off
+(:func:`_warm_or_restarted`); the error estimate of :mod:`.error` is raised,
 at the interval of each bang-bang switch, to the error the switch's misplacement causes
 (:func:`.switches.switch_errors`).  Once it meets the tolerance, a solve whose interior-point
 complementarity gap takes more than :data:`GAP_SHARE` of the tolerance is redone with a
@@ -25,7 +26,8 @@ import numpy as np
 from ..solvers.duals import complementarity_gap
 from ..status import Status
 from .error import ErrorEstimate, estimate_error
-from .local import REMOVAL_MARGIN, HMesh, refine_everywhere, refine_h
+from .local import REMOVAL_MARGIN, HMesh, refine_everywhere, refine_h, split_intervals
+from .objective import ObjectiveCheck
 from .pseudospectral import MERGE_MARGIN, PSMesh, legendre_decay, refine_ph
 from .switches import (
     SAME_TRANSITION,
@@ -114,6 +116,14 @@ SLOW_MARGIN = 10.0
 #: (2.9e-8 off, 323 s; stopped at q < 1 it ended 2.0e-6 off in 37 s), while LGL's q = 0.32 had
 #: not finished after 10 minutes (and at 1e-8 ended on a spurious optimum 1.1e-3 off)
 SLOW_ORDER_PH = 0.5
+#: a solution whose largest estimate is above this (its states wrong by more than their own size,
+#: :mod:`.error`) starts the next mesh no better than the initial guess, and its warm start
+#: (barrier at 1e-6, the point held at its bounds: :data:`octrans.solvers.ipopt.WARM_START_OPTIONS`)
+#: can do worse.  Measured on the Alp rider, HS to 1e-6 (session 31): warm from the 50-node
+#: solution (estimate 5.2e2) the 295-node mesh took 1259 IPOPT iterations, the next one 1608, and
+#: the refinement ended on another local optimum 1.5e-4 above Betts' value after 168 s; from the
+#: initial guess while the estimate is above 1, 91 and 228 iterations, 7.9e-7 off in 104 s
+UNINFORMATIVE = 1.0
 #: the schemes whose refinement reached Park & Ramirez's optimum through its singular arcs
 #: (docs/refinement.md, session 24: HS 5.4e-7, LGR 2.4e-8), suggested when another chatters there
 CONVERGED_ON_SINGULAR_ARCS = ("hermite-simpson", "lgr")
@@ -144,12 +154,17 @@ class MeshRecord:
     #: not kept: a tighter re-solve worse than the first solve on a singular arc (the record before
     #: is kept), or a coarsened mesh whose estimate regressed (:data:`REGRESSION`)
     discarded: bool = False
-    #: the solve warm-started from the previous mesh failed and this one is from the initial guess
+    #: solved from the initial guess: the warm start from the previous mesh failed, or that
+    #: mesh's estimate was above :data:`UNINFORMATIVE`
     restarted: bool = False
     #: the mesh was built within ``max_nodes`` by refining only its worst intervals (:func:`within_budget`)
     within_budget: bool = False
     #: a uniform mesh, after a stall on a chattering singular arc (:class:`UniformHStrategy`)
     uniform: bool = False
+    #: every interval of the mesh before halved, to check the objective (:mod:`.objective`), and the
+    #: objective's relative error estimate from the meshes so halved (NaN: none)
+    halved: bool = False
+    objective_error: float = float("nan")
     #: the refinement's result: the last record, or where the tolerance was not met, the kept
     #: mesh with the smallest largest estimate (:class:`KeptMeshes`)
     returned: bool = False
@@ -167,6 +182,8 @@ class MeshRecord:
                 + ("  restarted from the initial guess" if self.restarted else "")
                 + ("  within max_nodes" if self.within_budget else "")
                 + ("  uniform (chatter on a singular arc)" if self.uniform else "")
+                + ("  halved" if self.halved else "")
+                + (f": objective error {self.objective_error:.2e}" if self.objective_error == self.objective_error else "")
                 + ("  <- returned" if self.returned and not last else ""))
 
 
@@ -179,6 +196,15 @@ class Strategy:
     #: the estimate's rate (in points) below which a stall on a singular arc is judged, and the
     #: estimate it must be above (:func:`slow_progress`)
     slow_order, slow_floor = SLOW_ORDER, SLOW_FLOOR
+    #: a met mesh is solved again with every interval halved until the objective's Richardson
+    #: estimate meets the tolerance too (:mod:`.objective`)
+    checks_objective = False
+    #: that check's chain of halved meshes (None: no check)
+    objective: ObjectiveCheck | None = None
+
+    def halved_last(self, scheme) -> bool:
+        """``scheme`` is the last mesh halved for the objective's check."""
+        return self.objective is not None and scheme is self.objective.halved
 
     def after_chatter_stall(self) -> Strategy | None:
         """The strategy to go on with where the estimate stalls on a chattering singular arc
@@ -206,6 +232,7 @@ class HStrategy(Strategy):
         #: nodes go where merged intervals stay below this times the tolerance (0: none go)
         self.removal_margin = REMOVAL_MARGIN
         self.previous_max = np.inf
+        self.objective = ObjectiveCheck(self.order) if self.checks_objective else None
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
              refine_above: float | None = None):
@@ -220,6 +247,12 @@ class HStrategy(Strategy):
         protected = steep_nodes(solution, solution._ocp)          # one per node of self.mesh
         self.mesh = refine_h(self.mesh, estimate.values, tolerance, self.order, normalised_times(switches, solution),
                              self.grading, protected, self.removal_margin, refine_above)
+        return self.scheme(switches, solution)
+
+    def halved(self, solution, estimate: ErrorEstimate, switches: list[Switch]):
+        """The scheme on :attr:`mesh` with every interval split in two (:mod:`.objective`)."""
+        self.previous_max = estimate.max
+        self.mesh = split_intervals(self.mesh, estimate.values, 2, normalised_times(switches, solution))
         return self.scheme(switches, solution)
 
     @property
@@ -245,6 +278,12 @@ class GradedHStrategy(HStrategy):
     trapezoidal rule): every interval is split at any stall, however far from the tolerance."""
 
     stall_within = np.inf
+    #: its equidistributed errors sit near the tolerance on every interval, and add up where the
+    #: dynamics do not damp them: the minimum-time harmonic oscillator (session 28) ended
+    #: `optimal` on 451 nodes with an estimate of 4.7e-7 and its objective 2.1e-5 off; the
+    #: higher-order schemes leave their errors far below the tolerance away from the switches,
+    #: and ended 2e-8 ... 1.3e-7 off there
+    checks_objective = True
     #: its successor is no stop but uniform meshes: judged at any estimate above the tolerance
     #: (the free-flying robot, from 50 nodes: uniform after 3745 nodes at 4.1e-4, optimal 1.3e-6
     #: off in 28 s, where it ended optimal_inaccurate in 149 s; Lee & Ramirez's bioreactor, not in
@@ -408,6 +447,18 @@ def assess(solution, ocp, placed: np.ndarray, continuous: np.ndarray,
     return ErrorEstimate(est.edges, values, est.per_state, est.state_names), jumps
 
 
+def _assessed(strategy, solution, ocp, continuous: np.ndarray):
+    """``(pinned, continuous, estimate, switches)`` of a solved mesh: its jumps (normalised), the
+    transitions found continuous so far (``continuous`` and this mesh's unused jumps) and
+    :func:`assess`'s estimate, which the solution is given, and switches."""
+    pinned = strategy.jumps(solution)
+    span = solution.tf - solution.t0
+    continuous = np.concatenate([continuous, unused_jumps(solution, ocp, solution.t0 + span * pinned)])
+    est, switches = assess(solution, ocp, pinned, continuous, strategy.with_switches)
+    solution._error_estimate = est
+    return pinned, continuous, est, switches
+
+
 def solver_gap(solution) -> float:
     """The solve's complementarity gap relative to ``max(1, |f|)`` (NLP units)."""
     result = solution.nlp_result
@@ -434,25 +485,22 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     """
     strategy = (FREE_SWITCH_STRATEGIES if free_switches else STRATEGIES)[scheme.refinement](scheme)
     history = MeshLog(report)
-    t_start = time.perf_counter()
     # budgeted: this mesh was built within max_nodes; advice: what to try if not the limits
     sol, kept_meshes, reason, note, advice, budgeted = solve_on(scheme, guess), KeptMeshes(), "", "", "", False
     gap_open = False                   # the estimate met, the solver's gap not
     continuous = np.zeros(0)           # transitions once given a jump and found continuous
     first = None                       # the mesh's first solve, while a tighter solver redoes it
     previous = np.inf                  # the last mesh's largest estimate
-    restarted = False                  # this mesh's solve is from the initial guess, after a warm one failed
+    restarted = False                  # this mesh's solve is from the initial guess (_warm_or_restarted)
     before = None                      # the last mesh, while the coarsened mesh built from it is judged
     for it in range(max_mesh_iterations):
         if not sol.success:
             reason = f"the solve on mesh {it + 1} ended {sol.status.value}: {sol.message}"
             break
-        pinned = strategy.jumps(sol)
-        continuous = np.concatenate([continuous, unused_jumps(sol, ocp, sol.t0 + (sol.tf - sol.t0) * pinned)])
-        est, switches = assess(sol, ocp, pinned, continuous, strategy.with_switches)
-        sol._error_estimate = est
+        pinned, continuous, est, switches = _assessed(strategy, sol, ocp, continuous)
         history.append(_record(scheme, sol, est, pinned.size, tightened=first is not None, restarted=restarted,
-                               within_budget=budgeted, uniform=not strategy.with_switches))
+                               within_budget=budgeted, uniform=not strategy.with_switches,
+                               halved=strategy.halved_last(scheme)))
         if first is not None and est.max > max(tolerance, CHATTER_GROWTH * first.estimate.max) \
                 and has_singular_arc(first.solution, ocp):
             # the tighter solve is worse on a singular arc: its discrete optimum chatters, which
@@ -472,26 +520,33 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
         tighter = _tighter(tighten, sol, tolerance) if met or _stalled(est.max, previous, tolerance) else None
         prior, previous = previous, est.max
         if met and tighter is None:
-            break
-        if it == max_mesh_iterations - 1:
-            reason, gap_open = _out_of_meshes(max_mesh_iterations, met, sol), met
-            break
-        strategy, reason, advice = _after_chatter_stall(strategy, met, kept_meshes.records(history), sol, ocp,
-                                                        tolerance, max_nodes)
-        if reason:
-            break
-        if tighter is not None:
-            first, solve_on, tighten, sol = FirstSolve(solve_on, sol, est, switches), tighter, None, tighter(scheme, sol)
-            continue
-        kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior, continuous)
-        strategy, next_scheme, budgeted, reason = _next_mesh(
-            strategy, kept.strategy, sol, est, tolerance, switches, _mesh_size(scheme), max_nodes,
-            may_budget=not budgeted or est.max <= STALL_RATIO * prior)
-        if reason:
-            break
+            # the objective checked on the met mesh halved, where the strategy's errors may add up
+            (next_scheme, reason), budgeted, kept = _halved_mesh(
+                strategy, scheme, sol, est, switches, tolerance, history, max_nodes,
+                last=it == max_mesh_iterations - 1), False, None
+            if next_scheme is None:
+                break
+        else:
+            if it == max_mesh_iterations - 1:
+                reason, gap_open = _out_of_meshes(max_mesh_iterations, met, sol), met
+                break
+            strategy, reason, advice = _after_chatter_stall(strategy, met, kept_meshes.records(history), sol, ocp,
+                                                            tolerance, max_nodes)
+            if reason:
+                break
+            if tighter is not None:
+                first, solve_on, tighten, sol = (FirstSolve(solve_on, sol, est, switches), tighter, None,
+                                                 tighter(scheme, sol))
+                continue
+            kept = LastMesh(copy.deepcopy(strategy), scheme, sol, est, switches, prior, continuous)
+            strategy, next_scheme, budgeted, reason = _next_mesh(
+                strategy, kept.strategy, sol, est, tolerance, switches, _mesh_size(scheme), max_nodes,
+                may_budget=not budgeted or est.max <= STALL_RATIO * prior)
+            if reason:
+                break
         scheme, before = next_scheme, (kept if strategy.coarsened else None)
         sol, restarted = _warm_or_restarted(solve_on, scheme, sol, guess)
-    return _finished(kept_meshes, sol, history, t_start, gap_open, tolerance, reason, note, advice)
+    return _finished(kept_meshes, sol, history, strategy, gap_open, tolerance, reason, note, advice)
 
 
 class MeshLog(list):
@@ -501,6 +556,7 @@ class MeshLog(list):
     def __init__(self, report: Callable[[int, MeshRecord], None] | None):
         super().__init__()
         self.report = report
+        self.t_start = time.perf_counter()
 
     def append(self, record: MeshRecord):
         super().append(record)
@@ -543,14 +599,18 @@ class KeptMeshes:
         return chosen
 
 
-def _finished(kept_meshes: KeptMeshes, sol, history: list[MeshRecord], t_start: float, gap_open: bool,
+def _finished(kept_meshes: KeptMeshes, sol, history: MeshLog, strategy, gap_open: bool,
               tolerance: float, reason: str, note: str, advice: str = ""):
     """The refinement's result (:meth:`KeptMeshes.result`, else the failed first solve) with its
-    mesh history, time, status and message (``advice``: what to try, if not the limits)."""
+    mesh history, time, status and message (``advice``: what to try, if not the limits); an
+    objective the strategy's check left above the tolerance counts as a gap still open."""
     chosen = kept_meshes.result(tolerance, history)
     final = chosen if chosen is not None else sol
     final.metadata["mesh_history"] = [asdict(r) for r in history]
-    final.stats["refinement_time"] = time.perf_counter() - t_start
+    final.stats["refinement_time"] = time.perf_counter() - history.t_start
+    check = strategy.objective
+    if check is not None:
+        gap_open, note = gap_open or check.unconfirmed(tolerance), note + check.note(tolerance)
     if chosen is not None:
         _conclude(final, final is not sol or gap_open, tolerance, reason, note, _which(history), advice)
     return final
@@ -730,30 +790,60 @@ def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float,
     return best
 
 
+def _halved_mesh(strategy, scheme, sol, est: ErrorEstimate, switches: list[Switch], tolerance: float,
+                 history: list[MeshRecord], max_nodes: int, last: bool):
+    """``(scheme, "")``: the met mesh ``scheme`` with every interval halved, to solve next for the
+    objective's check (:mod:`.objective`); or ``(None, why)``: the objective is confirmed
+    (``why`` empty), or needs no check (the strategy's errors do not add up, or the interval
+    estimates sum to at most the tolerance), or is unconfirmed with no mesh or node left."""
+    check = strategy.objective
+    if check is None:
+        return None, ""
+    confirmed = check.confirmed(scheme, sol.objective, tolerance)
+    history[-1] = replace(history[-1], objective_error=check.error)
+    if confirmed or (len(check.objectives) == 1 and float(np.sum(est.values)) <= tolerance):
+        return None, ""
+    room = ("no mesh iteration is left" if last else
+            f"a halved mesh would exceed max_nodes={max_nodes}" if 2 * _mesh_size(scheme) > max_nodes else "")
+    if room:
+        check.unchecked = room if len(check.objectives) == 1 else ""
+        return None, "" if check.unchecked else (f"the objective's error estimate {check.error:.2g} > {tolerance:.3g} "
+                                                  f"(Richardson's rule, every interval halved) and {room}")
+    check.halved = strategy.halved(sol, est, switches)
+    return check.halved, ""
+
+
 def _mesh_size(scheme) -> int:
     return int(scheme.mesh_size)
 
 
 def _warm_or_restarted(solve_on: Callable, scheme, previous, guess):
-    """The mesh solved from the previous mesh's solution, or, when that solve fails, from the
-    initial ``guess`` (and True).  Measured on the Alp rider (Betts 2010, pp. 163-165), HS to
-    1e-6: the 50-node solution (objective 2525.9, its estimate 1.7e3) started IPOPT on the
-    295-node mesh 3000 iterations from any optimum, and the refinement stopped there at 2525.9;
-    from the initial guess that mesh took 91 iterations and the refinement went on to 2030.85585
-    (1.2e-7 below Betts' 2030.85609; docs/refinement.md)."""
-    sol = solve_on(scheme, previous)
+    """The mesh solved from the previous mesh's solution, or from the initial ``guess`` (and
+    True) when that solve fails, or first when the previous estimate is above
+    :data:`UNINFORMATIVE` (then from the previous solution if the solve from the guess fails).
+    Measured on the Alp rider (Betts 2010, pp. 163-165), HS to 1e-6: the 50-node solution
+    (objective 2525.9, its estimate 1.7e3) started IPOPT on the 295-node mesh 3000 iterations
+    from any optimum, and the refinement stopped there at 2525.9; from the initial guess that
+    mesh took 91 iterations and the refinement went on to 2030.85585 (1.2e-7 below Betts'
+    2030.85609; docs/refinement.md)."""
+    if previous.error_estimate.max > UNINFORMATIVE:
+        first, second = guess, previous
+    else:
+        first, second = previous, guess
+    sol = solve_on(scheme, first)
     if sol.success:
-        return sol, False
-    restart = solve_on(scheme, guess)
-    return (restart, True) if restart.success else (sol, False)
+        return sol, first is guess
+    retry = solve_on(scheme, second)
+    return (retry, second is guess) if retry.success else (sol, first is guess)
 
 
 def _record(scheme, sol, est: ErrorEstimate, switches: int, *, tightened: bool = False,
-            restarted: bool = False, within_budget: bool = False, uniform: bool = False) -> MeshRecord:
+            restarted: bool = False, within_budget: bool = False, uniform: bool = False,
+            halved: bool = False) -> MeshRecord:
     return MeshRecord(
         mesh=scheme.describe(), size=int(sol.t.size), max_error=est.max, mean_error=est.mean,
         objective=float(sol.objective), iterations=int(sol.stats.get("iterations", 0)),
         wall_time=float(sol.stats.get("wall_time", 0.0)), status=sol.status.value, switches=switches,
         edges=tuple(map(float, est.edges)), errors=tuple(map(float, est.values)), solver_gap=solver_gap(sol),
-        tightened=tightened, restarted=restarted, within_budget=within_budget, uniform=uniform,
+        tightened=tightened, restarted=restarted, within_budget=within_budget, uniform=uniform, halved=halved,
     )
