@@ -126,6 +126,24 @@ def test_compiled_values_equal_the_interpreted_and_solve_the_same(cache, name, s
 
 
 @needs_compiler
+@pytest.mark.parametrize("scheme, mesh", [("trapezoidal", {"nodes": 60}), ("hermite-simpson", {"nodes": 30}),
+                                          ("lgr", {"segments": 4, "degree": 4})])
+def test_compiled_values_without_the_structured_hessian_solve_the_same(cache, scheme, mesh):
+    """Dido's problem (an integral in an event constraint) has no structured Hessian, so CasADi
+    differentiates the NLP twice; the compiled values carry their first derivative only, and IPOPT
+    given them failed to build ("Derivatives cannot be calculated for adj1_..."): under
+    ``compile="auto"`` from about 7000 trapezoidal nodes, which a refinement reaches.  IPOPT now
+    takes the symbolic values there, to the same iterations and objective."""
+    interpreted = _nlp("dido", scheme, mesh)
+    compiled = _nlp("dido", scheme, mesh, compile=True)
+    assert compiled.compiled_fg is not None and compiled.hess_lag is None
+    solver = lookup("solver", "ipopt")()
+    a, b = solver.solve(interpreted), solver.solve(compiled)
+    assert b.status == oc.Status.OPTIMAL and a.iterations == b.iterations
+    assert abs(a.f - b.f) <= 1e-12 * max(1.0, abs(a.f))
+
+
+@needs_compiler
 def test_concurrent_processes_share_one_cache(cache):
     """Two processes compiling the same kernels into one folder at once both get working objects."""
     script = textwrap.dedent("""

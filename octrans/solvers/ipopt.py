@@ -200,7 +200,10 @@ class Ipopt(NLPSolver):
             opts["jac_g"] = ca.Function("nlp_jac_g", [x, p], [ca.MX.nan(nlp.m, 1), nlp.jac_g(x)],
                                         ["x", "p"], ["g", "jac_g_x"])
         try:
-            if nlp.compiled_fg is not None and not opts.get("expand"):
+            # the compiled values carry their first derivative only: without the structured Hessian
+            # (an integral in an event constraint) CasADi differentiates the oracle twice, so the
+            # symbolic one (Dido's problem with compiled kernels: "Derivatives cannot be calculated")
+            if nlp.compiled_fg is not None and "hess_lag" in opts and not opts.get("expand"):
                 p = ca.MX.sym("p", 0)
                 oracle = ca.Function("nlp", [nlp.z, p], list(nlp.compiled_fg), ["x", "p"], ["f", "g"])
                 return ca.nlpsol("octrans_ipopt", "ipopt", oracle, opts)
