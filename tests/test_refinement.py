@@ -661,7 +661,7 @@ def test_a_mesh_after_a_far_off_one_or_a_failed_warm_start_is_solved_from_the_in
     sol = oc.solve(oc.problem("alp-rider"), "hermite-simpson", tolerance=1e-6, max_mesh_iterations=2,
                    solver_options={"max_iter": 200})
     first, second = sol.mesh_history
-    assert first.max_error > 1.0 and calls == ([False] if np.isfinite(uninformative) else [True, False])
+    assert first.max_error > 10.0 and calls == ([False] if np.isfinite(uninformative) else [True, False])
     assert not first.restarted and second.restarted and second.status == "optimal"
     assert second.size > first.size and second.objective < first.objective - 100.0
     assert sol.objective == second.objective and sol.status == oc.Status.OPTIMAL_INACCURATE

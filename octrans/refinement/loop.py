@@ -116,14 +116,16 @@ SLOW_MARGIN = 10.0
 #: (2.9e-8 off, 323 s; stopped at q < 1 it ended 2.0e-6 off in 37 s), while LGL's q = 0.32 had
 #: not finished after 10 minutes (and at 1e-8 ended on a spurious optimum 1.1e-3 off)
 SLOW_ORDER_PH = 0.5
-#: a solution whose largest estimate is above this (its states wrong by more than their own size,
-#: :mod:`.error`) starts the next mesh no better than the initial guess, and its warm start
-#: (barrier at 1e-6, the point held at its bounds: :data:`octrans.solvers.ipopt.WARM_START_OPTIONS`)
-#: can do worse.  Measured on the Alp rider, HS to 1e-6 (session 31): warm from the 50-node
-#: solution (estimate 5.2e2) the 295-node mesh took 1259 IPOPT iterations, the next one 1608, and
-#: the refinement ended on another local optimum 1.5e-4 above Betts' value after 168 s; from the
-#: initial guess while the estimate is above 1, 91 and 228 iterations, 7.9e-7 off in 104 s
-UNINFORMATIVE = 1.0
+#: a solution whose largest estimate is above this (its states wrong by ten times their own size
+#: somewhere, :mod:`.error`) starts the next mesh no better than the initial guess, and its warm
+#: start (barrier at 1e-6, the point held at its bounds:
+#: :data:`octrans.solvers.ipopt.WARM_START_OPTIONS`) can do worse.  Measured on the Alp rider to
+#: 1e-6 (session 31): with HS, warm from the 50-node solution (estimate 5.2e2) the 295-node mesh
+#: took 1259 IPOPT iterations, the next one 1608, and the refinement ended on another local
+#: optimum 1.5e-4 above Betts' value after 168 s; from the initial guess after estimates of 5.2e2
+#: and 18.5, 91 and 228 iterations, 7.9e-7 off in 104 s.  With LGL a solution of estimate 2.4 was
+#: a good start (47 iterations warm, 423 from the guess), so the bound is not 1
+UNINFORMATIVE = 10.0
 #: the schemes whose refinement reached Park & Ramirez's optimum through its singular arcs
 #: (docs/refinement.md, session 24: HS 5.4e-7, LGR 2.4e-8), suggested when another chatters there
 CONVERGED_ON_SINGULAR_ARCS = ("hermite-simpson", "lgr")
