@@ -14,7 +14,7 @@ import octrans as oc
 from octrans.refinement import loop
 from octrans.refinement.local import HMesh, graded, place_jumps, refine_everywhere, refine_h
 from octrans.refinement.loop import STALL_RATIO
-from octrans.refinement.objective import richardson_error
+from octrans.refinement.objective import ObjectiveCheck, richardson_error
 from octrans.refinement.switches import find_switches, has_singular_arc
 
 G = 9.80665
@@ -692,6 +692,47 @@ def test_the_trapezoidal_rule_halves_a_met_mesh_until_the_objective_is_confirmed
     error = abs(sol.objective - 4.8377168) / (1 + sol.objective)
     assert halved[-1].objective_error / 3 < error < 3 * halved[-1].objective_error
     assert relative_error("oscillator-min-time", sol.objective) < 3e-6
+
+
+def test_the_objective_check_stops_on_changes_that_do_not_fall_and_counts_nan_as_unconfirmed():
+    """Richardson's rule needs the changes under halving to fall: a chain whose last change is no
+    smaller than the one before is not halved again; an undefined estimate is no confirmation."""
+    met, once, twice = object(), object(), object()      # three meshes, each halving the last
+    check = ObjectiveCheck(2)
+    assert not check.confirmed(met, 1.0, 1e-6) and not check.unconfirmed(1e-6)   # nothing to compare
+    check.halving(once)
+    assert not check.confirmed(once, 1.001, 1e-6) and check.unconfirmed(1e-6) and not check.diverging
+    check.halving(twice)
+    assert not check.confirmed(twice, 1.0025, 1e-6) and check.diverging        # a change of 1.5e-3 after 1e-3
+    nan = ObjectiveCheck(2)
+    nan.confirmed(met, 1.0, 1e-6)
+    nan.halving(once)
+    assert not nan.confirmed(once, float("nan"), 1e-6) and nan.unconfirmed(1e-6)
+
+
+def test_a_met_mesh_whose_halving_fails_or_has_no_mesh_left_stands_unchecked(monkeypatch):
+    """The oscillator's met 451-node mesh (its sixth) stands, `optimal`, with its objective said
+    to be unchecked, when the solve of its halved mesh fails, and when the mesh limit leaves no
+    iteration for it."""
+    problem = oc.problem("oscillator-min-time")
+    last = oc.solve(problem, "trapezoidal", tolerance=1e-6, max_mesh_iterations=6)
+    assert last.status == oc.Status.OPTIMAL and last.t.size == 451
+    assert "not checked: no mesh iteration is left" in last.message
+    halved, original = [], loop._warm_or_restarted
+    monkeypatch.setattr(ObjectiveCheck, "halving", lambda self, scheme: (halved.append(scheme),
+                                                                          setattr(self, "halved", scheme),
+                                                                          setattr(self, "pending", True)))
+
+    def failing(solve_on, scheme, previous, guess):
+        sol, restarted = original(solve_on, scheme, previous, guess)
+        if any(scheme is h for h in halved):
+            sol.status, sol.success = oc.Status.NUMERICAL_ERROR, False
+        return sol, restarted
+
+    monkeypatch.setattr(loop, "_warm_or_restarted", failing)
+    failed = oc.solve(problem, "trapezoidal", tolerance=1e-6)
+    assert failed.status == oc.Status.OPTIMAL and failed.t.size == 451 and len(halved) == 1
+    assert "not checked: the solve of the mesh with every interval halved ended numerical_error" in failed.message
 
 
 def test_an_objective_left_unconfirmed_by_max_nodes_is_said_so():

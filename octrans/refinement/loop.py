@@ -7,7 +7,9 @@ fails, or first from the initial guess where the previous solution is far off
 at the interval of each bang-bang switch, to the error the switch's misplacement causes
 (:func:`.switches.switch_errors`).  Once it meets the tolerance, a solve whose interior-point
 complementarity gap takes more than :data:`GAP_SHARE` of the tolerance is redone with a
-tighter solver, and so is one whose estimate stalls near the tolerance (:data:`NEAR_TOLERANCE`);
+tighter solver, and so is one whose estimate stalls near the tolerance (:data:`NEAR_TOLERANCE`),
+and the trapezoidal rule's met mesh is halved until its objective's change confirms it
+(:mod:`.objective`);
 on a singular arc a tighter solve that is worse (its discrete optimum chatters once the
 barrier is gone) is discarded.  A refinement that does not reach the tolerance within
 ``max_mesh_iterations`` meshes or ``max_nodes`` returns its last kept mesh, or an earlier one
@@ -251,10 +253,13 @@ class HStrategy(Strategy):
                              self.grading, protected, self.removal_margin, refine_above)
         return self.scheme(switches, solution)
 
-    def halved(self, solution, estimate: ErrorEstimate, switches: list[Switch]):
-        """The scheme on :attr:`mesh` with every interval split in two (:mod:`.objective`)."""
-        self.previous_max = estimate.max
-        self.mesh = split_intervals(self.mesh, estimate.values, 2, normalised_times(switches, solution))
+    def halved(self, solution, estimate: ErrorEstimate, switches: list[Switch], max_nodes: int):
+        """The scheme on :attr:`mesh` with every interval split in two (:mod:`.objective`), or
+        None (the mesh unchanged) if that has more than ``max_nodes`` nodes."""
+        mesh = split_intervals(self.mesh, estimate.values, 2, normalised_times(switches, solution))
+        if mesh.tau.size > max_nodes:
+            return None
+        self.previous_max, self.mesh = estimate.max, mesh
         return self.scheme(switches, solution)
 
     @property
@@ -482,6 +487,9 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     coarsened mesh whose estimate regressed is discarded (:data:`REGRESSION`).  The result is
     the last kept Solution, or if its estimate is above ``tolerance`` the kept one with the
     smallest (:class:`KeptMeshes`), with ``error_estimate`` and ``mesh_history`` set.
+    A strategy that checks its objective (:attr:`Strategy.checks_objective`, the trapezoidal
+    rule) then solves the met mesh with every interval halved until Richardson's estimate of the
+    objective's error meets the tolerance too (:func:`_halved_mesh`, :mod:`.objective`).
     ``free_switches``: the jumps placed at switches have their times free (:class:`FreeSwitches`).
     ``report(index, record)`` is called with each mesh's record as it is solved (a live log).
     """
@@ -611,10 +619,14 @@ def _finished(kept_meshes: KeptMeshes, sol, history: MeshLog, strategy, gap_open
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - history.t_start
     check = strategy.objective
+    halving_failed = check is not None and check.pending and not sol.success and len(check.objectives) == 1
+    if halving_failed:             # the met mesh stands, its objective unchecked
+        check.unchecked = f"the solve of the mesh with every interval halved ended {sol.status.value}"
     if check is not None:
         gap_open, note = gap_open or check.unconfirmed(tolerance), note + check.note(tolerance)
     if chosen is not None:
-        _conclude(final, final is not sol or gap_open, tolerance, reason, note, _which(history), advice)
+        _conclude(final, (final is not sol and not halving_failed) or gap_open, tolerance, reason, note,
+                  _which(history), advice)
     return final
 
 
@@ -749,7 +761,11 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     """``(strategy, scheme, within_budget, why_not)`` of the next mesh: ``strategy``'s, or, if
     that exceeds ``max_nodes`` and ``may_budget`` (no budgeted mesh yet, or the last one's
     estimate fell by :data:`STALL_RATIO`), one refined from a copy of ``base`` (the strategy
-    before it built that, :func:`within_budget`); else ``why_not`` says why there is none."""
+    before it built that, :func:`within_budget`); else ``why_not`` says why there is none.  A
+    halving of the objective's check is no longer pending: its mesh missed the tolerance."""
+    for each in (strategy, base):
+        if each.objective is not None:
+            each.objective.pending = False
     scheme = strategy.next(solution, estimate, tolerance, switches)
     if (wanted := _mesh_size(scheme)) <= max_nodes:
         return strategy, scheme, False, ""
@@ -795,24 +811,28 @@ def within_budget(strategy, solution, estimate: ErrorEstimate, tolerance: float,
 def _halved_mesh(strategy, scheme, sol, est: ErrorEstimate, switches: list[Switch], tolerance: float,
                  history: list[MeshRecord], max_nodes: int, last: bool):
     """``(scheme, "")``: the met mesh ``scheme`` with every interval halved, to solve next for the
-    objective's check (:mod:`.objective`); or ``(None, why)``: the objective is confirmed
-    (``why`` empty), or needs no check (the strategy's errors do not add up, or the interval
-    estimates sum to at most the tolerance), or is unconfirmed with no mesh or node left."""
+    objective's check (:mod:`.objective`); or ``(None, why)``: the objective is confirmed, or
+    needs no check (the strategy's errors do not add up, or the interval estimates sum to at
+    most the tolerance), or cannot be halved (no mesh or node left, or the objective's changes
+    stopped falling).  ``why`` is empty but where a comparison is above the tolerance; a first
+    mesh that cannot be halved has its reason in the check's note."""
     check = strategy.objective
     if check is None:
         return None, ""
     confirmed = check.confirmed(scheme, sol.objective, tolerance)
-    history[-1] = replace(history[-1], objective_error=check.error)
+    kept = max(i for i, record in enumerate(history) if not record.discarded)
+    history[kept] = replace(history[kept], objective_error=check.error)
     if confirmed or (len(check.objectives) == 1 and float(np.sum(est.values)) <= tolerance):
         return None, ""
-    room = ("no mesh iteration is left" if last else
-            f"a halved mesh would exceed max_nodes={max_nodes}" if 2 * _mesh_size(scheme) > max_nodes else "")
-    if room:
-        check.unchecked = room if len(check.objectives) == 1 else ""
-        return None, "" if check.unchecked else (f"the objective's error estimate {check.error:.2g} > {tolerance:.3g} "
-                                                  f"(Richardson's rule, every interval halved) and {room}")
-    check.halved = strategy.halved(sol, est, switches)
-    return check.halved, ""
+    halved = None if last or check.diverging else strategy.halved(sol, est, switches, max_nodes)
+    if halved is not None:
+        check.halving(halved)
+        return halved, ""
+    room = ("no mesh iteration is left" if last else "the objective's change under halving stopped falling"
+            if check.diverging else f"a halved mesh would exceed max_nodes={max_nodes}")
+    check.unchecked = room if len(check.objectives) == 1 else ""
+    return None, "" if check.unchecked else (f"the objective's error estimate {check.error:.2g} > {tolerance:.3g} "
+                                              f"(Richardson's rule, every interval halved) and {room}")
 
 
 def _mesh_size(scheme) -> int:
@@ -823,11 +843,11 @@ def _warm_or_restarted(solve_on: Callable, scheme, previous, guess):
     """The mesh solved from the previous mesh's solution, or from the initial ``guess`` (and
     True) when that solve fails, or first when the previous estimate is above
     :data:`UNINFORMATIVE` (then from the previous solution if the solve from the guess fails).
-    Measured on the Alp rider (Betts 2010, pp. 163-165), HS to 1e-6: the 50-node solution
-    (objective 2525.9, its estimate 1.7e3) started IPOPT on the 295-node mesh 3000 iterations
-    from any optimum, and the refinement stopped there at 2525.9; from the initial guess that
-    mesh took 91 iterations and the refinement went on to 2030.85585 (1.2e-7 below Betts'
-    2030.85609; docs/refinement.md)."""
+    Measured on the Alp rider (Betts 2010, pp. 163-165), HS to 1e-6 (session 13): the 50-node
+    solution (objective 2525.9, far off) started IPOPT on the 295-node mesh 3000 iterations from
+    any optimum, and the refinement stopped there at 2525.9; from the initial guess that mesh
+    took 91 iterations and the refinement went on to 2030.85585 (1.2e-7 below Betts' 2030.85609;
+    docs/refinement.md).  For the far-off start first, :data:`UNINFORMATIVE`."""
     if previous.error_estimate.max > UNINFORMATIVE:
         first, second = guess, previous
     else:

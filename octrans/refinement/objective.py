@@ -44,26 +44,42 @@ class ObjectiveCheck:
     halved: object = None
     #: the relative error estimate of the chain's last objective (NaN before a comparison)
     error: float = np.nan
-    #: why the last met mesh could not be halved, when it was the first of its chain
+    #: why the chain's first mesh was not halved, or its halved mesh not confirmed ("": it was)
     unchecked: str = ""
+    #: a halved mesh is being solved and has not met the tolerance yet
+    pending: bool = False
 
     def confirmed(self, scheme, objective: float, tolerance: float) -> bool:
         """Whether the met mesh ``scheme`` has its objective confirmed: it is the last halved
         mesh and its Richardson estimate is within ``tolerance``."""
         if scheme is not self.halved:
             self.objectives, self.error, self.unchecked = [], np.nan, ""
+        self.pending = False
         self.objectives.append(float(objective))
         if len(self.objectives) >= 2:
             self.error = richardson_error(self.objectives, self.order)
         return bool(self.error <= tolerance)
 
+    def halving(self, scheme) -> None:
+        """``scheme``, the last met mesh with every interval halved, is solved next."""
+        self.halved, self.pending = scheme, True
+
+    @property
+    def diverging(self) -> bool:
+        """The objective's change under the last halving is no smaller than under the one before
+        (the differences must fall for Richardson's rule to hold)."""
+        if len(self.objectives) < 3:
+            return False
+        *_, a, b, c = self.objectives
+        return not abs(c - b) < abs(b - a)
+
     def unconfirmed(self, tolerance: float) -> bool:
-        """The chain's last comparison is above ``tolerance``."""
-        return bool(self.error > tolerance)
+        """The chain has a comparison, and it is not within ``tolerance`` (NaN included)."""
+        return len(self.objectives) >= 2 and not self.error <= tolerance
 
     def note(self, tolerance: float) -> str:
         """The check's outcome, for the refinement's message ("" without a comparison)."""
-        if np.isnan(self.error):
+        if len(self.objectives) < 2:
             return f"; its objective's error is not checked: {self.unchecked}" if self.unchecked else ""
         relation = "<=" if self.error <= tolerance else ">"
         halvings = len(self.objectives) - 1

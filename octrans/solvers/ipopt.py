@@ -203,7 +203,8 @@ class Ipopt(NLPSolver):
             # the compiled values carry their first derivative only: without the structured Hessian
             # (an integral in an event constraint) CasADi differentiates the oracle twice, so the
             # symbolic one (Dido's problem with compiled kernels: "Derivatives cannot be calculated")
-            if nlp.compiled_fg is not None and "hess_lag" in opts and not opts.get("expand"):
+            exact = opts["ipopt"].get("hessian_approximation", "exact") == "exact"
+            if nlp.compiled_fg is not None and ("hess_lag" in opts or not exact) and not opts.get("expand"):
                 p = ca.MX.sym("p", 0)
                 oracle = ca.Function("nlp", [nlp.z, p], list(nlp.compiled_fg), ["x", "p"], ["f", "g"])
                 return ca.nlpsol("octrans_ipopt", "ipopt", oracle, opts)
