@@ -347,6 +347,11 @@ def test_a_refinement_too_slow_for_max_nodes_is_stopped():
     # LG there, points^-0.73, went on to 2.3e-6 (2.9e-8 off): ph refinement is judged below ^-0.5
     lg = _records((61, 1.03), (193, 0.207), (777, 0.0762), (3014, 0.0277))
     assert "points^-0.73" in slow_progress(lg, 1e-6, 20000) and slow_progress(lg, 1e-6, 20000, SLOW_ORDER_PH) == ""
+    # from session 31's propagated guess LG fell as points^-0.45 and went on to 2.1e-6 (3.8e-8
+    # off); LGL's points^-0.31 there (session 25) is stopped
+    lg = _records((61, 0.453), (159, 0.332), (641, 0.157))
+    assert "points^-0.45" in slow_progress(lg, 1e-6, 20000) and slow_progress(lg, 1e-6, 20000, SLOW_ORDER_PH) == ""
+    assert "points^-0.31" in slow_progress(_records((51, 1.05), (142, 0.57), (583, 0.49)), 1e-6, 20000, SLOW_ORDER_PH)
     # orbit raising, trapezoidal, and the hang glider, LGR (measured): fast enough to go on, though
     # the glider's rate would not reach 1e-6 within max_nodes; near the tolerance it never stops
     assert slow_progress(_records((50, 1e-1), (295, 6e-3), (1321, 2e-4)), 1e-6, 20000) == ""

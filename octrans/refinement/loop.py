@@ -115,9 +115,12 @@ SLOW_ORDER = 1.0
 SLOW_MARGIN = 10.0
 #: SLOW_ORDER of ph refinement, whose estimate can fall late, once degrees and breaks fit: LG on
 #: Park & Ramirez went 0.21 to 0.028 on 193 to 3014 points (q = 0.73), then to 2.3e-6 on 10,151
-#: (2.9e-8 off, 323 s; stopped at q < 1 it ended 2.0e-6 off in 37 s), while LGL's q = 0.32 had
-#: not finished after 10 minutes (and at 1e-8 ended on a spurious optimum 1.1e-3 off)
-SLOW_ORDER_PH = 0.5
+#: (2.9e-8 off, 323 s; stopped at q < 1 it ended 2.0e-6 off in 37 s); from the propagated guess
+#: (session 31) 0.45 to 0.16 on 61 to 641 points (q = 0.45; its first mesh on a local optimum
+#: 19 % off), then 2.1e-6 on 8940 (3.8e-8 off, 176 s; stopped at q < 0.5 it ended 8.5e-5 off in
+#: 5 s); while LGL's q = 0.32 had not finished after 10 minutes (and at 1e-8 ended on a spurious
+#: optimum 1.1e-3 off)
+SLOW_ORDER_PH = 0.4
 #: a solution whose largest estimate is above this (its states wrong by ten times their own size
 #: somewhere, :mod:`.error`) starts the next mesh no better than the initial guess, and its warm
 #: start (barrier at 1e-6, the point held at its bounds:
