@@ -725,8 +725,7 @@ def test_a_met_mesh_whose_halving_fails_or_has_no_mesh_left_stands_unchecked(mon
     assert "not checked: no mesh iteration is left" in last.message
     halved, original = [], loop._warm_or_restarted
     monkeypatch.setattr(ObjectiveCheck, "halving", lambda self, scheme: (halved.append(scheme),
-                                                                          setattr(self, "halved", scheme),
-                                                                          setattr(self, "pending", True)))
+                                                                          setattr(self, "halved", scheme)))
 
     def failing(solve_on, scheme, previous, guess):
         sol, restarted = original(solve_on, scheme, previous, guess)

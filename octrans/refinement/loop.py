@@ -190,7 +190,7 @@ class MeshRecord:
                 + ("  within max_nodes" if self.within_budget else "")
                 + ("  uniform (chatter on a singular arc)" if self.uniform else "")
                 + ("  halved" if self.halved else "")
-                + (f": objective error {self.objective_error:.2e}" if self.objective_error == self.objective_error else "")
+                + (f": objective error {self.objective_error:.2e}" if not np.isnan(self.objective_error) else "")
                 + ("  <- returned" if self.returned and not last else ""))
 
 
@@ -203,10 +203,8 @@ class Strategy:
     #: the estimate's rate (in points) below which a stall on a singular arc is judged, and the
     #: estimate it must be above (:func:`slow_progress`)
     slow_order, slow_floor = SLOW_ORDER, SLOW_FLOOR
-    #: a met mesh is solved again with every interval halved until the objective's Richardson
-    #: estimate meets the tolerance too (:mod:`.objective`)
-    checks_objective = False
-    #: that check's chain of halved meshes (None: no check)
+    #: where set, a met mesh is solved again with every interval halved until the objective's
+    #: Richardson estimate meets the tolerance too: the chain of halved meshes (:mod:`.objective`)
     objective: ObjectiveCheck | None = None
 
     def halved_last(self, scheme) -> bool:
@@ -239,7 +237,6 @@ class HStrategy(Strategy):
         #: nodes go where merged intervals stay below this times the tolerance (0: none go)
         self.removal_margin = REMOVAL_MARGIN
         self.previous_max = np.inf
-        self.objective = ObjectiveCheck(self.order) if self.checks_objective else None
 
     def next(self, solution, estimate: ErrorEstimate, tolerance: float, switches: list[Switch],
              refine_above: float | None = None):
@@ -288,17 +285,20 @@ class GradedHStrategy(HStrategy):
     trapezoidal rule): every interval is split at any stall, however far from the tolerance."""
 
     stall_within = np.inf
-    #: its equidistributed errors sit near the tolerance on every interval, and add up where the
-    #: dynamics do not damp them: the minimum-time harmonic oscillator (session 28) ended
-    #: `optimal` on 451 nodes with an estimate of 4.7e-7 and its objective 2.1e-5 off; the
-    #: higher-order schemes leave their errors far below the tolerance away from the switches,
-    #: and ended 2e-8 ... 1.3e-7 off there
-    checks_objective = True
     #: its successor is no stop but uniform meshes: judged at any estimate above the tolerance
     #: (the free-flying robot, from 50 nodes: uniform after 3745 nodes at 4.1e-4, optimal 1.3e-6
     #: off in 28 s, where it ended optimal_inaccurate in 149 s; Lee & Ramirez's bioreactor, not in
     #: the suite: uniform after 11,619 nodes at 7.3e-4, 2.8e-6 off, where it ended 5.3e-5 above)
     slow_floor = 0.0
+
+    def __init__(self, scheme):
+        super().__init__(scheme)
+        # its equidistributed errors sit near the tolerance on every interval, and add up where
+        # the dynamics do not damp them, so it checks its objective: the minimum-time harmonic
+        # oscillator (session 28) ended `optimal` on 451 nodes with an estimate of 4.7e-7 and its
+        # objective 2.1e-5 off; the higher-order schemes leave their errors far below the
+        # tolerance away from the switches, and ended 2e-8 ... 1.3e-7 off there
+        self.objective = ObjectiveCheck(self.order)
 
     def after_chatter_stall(self) -> Strategy | None:
         return UniformHStrategy(self)
@@ -490,7 +490,7 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
     coarsened mesh whose estimate regressed is discarded (:data:`REGRESSION`).  The result is
     the last kept Solution, or if its estimate is above ``tolerance`` the kept one with the
     smallest (:class:`KeptMeshes`), with ``error_estimate`` and ``mesh_history`` set.
-    A strategy that checks its objective (:attr:`Strategy.checks_objective`, the trapezoidal
+    A strategy that checks its objective (:attr:`Strategy.objective`, the trapezoidal
     rule) then solves the met mesh with every interval halved until Richardson's estimate of the
     objective's error meets the tolerance too (:func:`_halved_mesh`, :mod:`.objective`).
     ``free_switches``: the jumps placed at switches have their times free (:class:`FreeSwitches`).
@@ -559,7 +559,8 @@ def refine(solve_on: Callable, scheme, ocp, *, tolerance: float, guess=None,
                 break
         scheme, before = next_scheme, (kept if strategy.coarsened else None)
         sol, restarted = _warm_or_restarted(solve_on, scheme, sol, guess)
-    return _finished(kept_meshes, sol, history, strategy, gap_open, tolerance, reason, note, advice)
+    return _finished(kept_meshes, sol, history, strategy.halved_last(scheme), strategy.objective, gap_open,
+                     tolerance, reason, note, advice)
 
 
 class MeshLog(list):
@@ -612,17 +613,18 @@ class KeptMeshes:
         return chosen
 
 
-def _finished(kept_meshes: KeptMeshes, sol, history: MeshLog, strategy, gap_open: bool,
-              tolerance: float, reason: str, note: str, advice: str = ""):
+def _finished(kept_meshes: KeptMeshes, sol, history: MeshLog, halved: bool, check: ObjectiveCheck | None,
+              gap_open: bool, tolerance: float, reason: str, note: str, advice: str = ""):
     """The refinement's result (:meth:`KeptMeshes.result`, else the failed first solve) with its
     mesh history, time, status and message (``advice``: what to try, if not the limits); an
-    objective the strategy's check left above the tolerance counts as a gap still open."""
+    objective the strategy's ``check`` left above the tolerance counts as a gap still open, and
+    where ``sol`` failed on a mesh halved for the check (``halved``) before any comparison, the
+    met mesh before it stands, unchecked."""
     chosen = kept_meshes.result(tolerance, history)
     final = chosen if chosen is not None else sol
     final.metadata["mesh_history"] = [asdict(r) for r in history]
     final.stats["refinement_time"] = time.perf_counter() - history.t_start
-    check = strategy.objective
-    halving_failed = check is not None and check.pending and not sol.success and len(check.objectives) == 1
+    halving_failed = halved and not sol.success and len(check.objectives) == 1
     if halving_failed:             # the met mesh stands, its objective unchecked
         check.unchecked = f"the solve of the mesh with every interval halved ended {sol.status.value}"
     if check is not None:
@@ -764,11 +766,7 @@ def _next_mesh(strategy, base, solution, estimate: ErrorEstimate, tolerance: flo
     """``(strategy, scheme, within_budget, why_not)`` of the next mesh: ``strategy``'s, or, if
     that exceeds ``max_nodes`` and ``may_budget`` (no budgeted mesh yet, or the last one's
     estimate fell by :data:`STALL_RATIO`), one refined from a copy of ``base`` (the strategy
-    before it built that, :func:`within_budget`); else ``why_not`` says why there is none.  A
-    halving of the objective's check is no longer pending: its mesh missed the tolerance."""
-    for each in (strategy, base):
-        if each.objective is not None:
-            each.objective.pending = False
+    before it built that, :func:`within_budget`); else ``why_not`` says why there is none."""
     scheme = strategy.next(solution, estimate, tolerance, switches)
     if (wanted := _mesh_size(scheme)) <= max_nodes:
         return strategy, scheme, False, ""

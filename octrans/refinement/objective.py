@@ -46,15 +46,12 @@ class ObjectiveCheck:
     error: float = np.nan
     #: why the chain's first mesh was not halved, or its halved mesh not confirmed ("": it was)
     unchecked: str = ""
-    #: a halved mesh is being solved and has not met the tolerance yet
-    pending: bool = False
 
     def confirmed(self, scheme, objective: float, tolerance: float) -> bool:
         """Whether the met mesh ``scheme`` has its objective confirmed: it is the last halved
         mesh and its Richardson estimate is within ``tolerance``."""
         if scheme is not self.halved:
             self.objectives, self.error, self.unchecked = [], np.nan, ""
-        self.pending = False
         self.objectives.append(float(objective))
         if len(self.objectives) >= 2:
             self.error = richardson_error(self.objectives, self.order)
@@ -62,7 +59,7 @@ class ObjectiveCheck:
 
     def halving(self, scheme) -> None:
         """``scheme``, the last met mesh with every interval halved, is solved next."""
-        self.halved, self.pending = scheme, True
+        self.halved = scheme
 
     @property
     def diverging(self) -> bool:
