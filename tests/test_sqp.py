@@ -1226,6 +1226,52 @@ def test_qp_pattern_holds_the_active_path_rows_of_the_convexification():
     assert warm.status == oc.Status.OPTIMAL and warm.stats["iterations"] <= 1
 
 
+def test_the_alp_riders_curved_active_rows_are_corrected_and_convexified():
+    """The Alp rider (Betts 2010, Ex. 4.11), trapezoidal 100 nodes: its path rows ``|y|^2 >= p(t)``
+    are active on arcs.  A step the QP holds on such a row leaves it ``O(|d|^2)`` slack: the
+    violation does not see it, so no second-order correction was tried, and the correction,
+    when tried, ignored the trust box; the rows, off their bound by more than 1e-9, left the
+    convexification, whose shift then damped every step.  The SQP ended 'optimal_inaccurate'
+    after 300 iterations, 1.1e-5 above IPOPT's optimum of the same NLP; now 'optimal' within
+    1e-6 of it (measured 4.5e-7, 88 iterations; the NLP has several local minima)."""
+    p = oc.problem("alp-rider")
+    ip = oc.solve(p, "trapezoidal", nodes=100)
+    sq = oc.solve(p, "trapezoidal", nodes=100, solver="sqp")
+    assert ip.status == oc.Status.OPTIMAL
+    assert sq.status == oc.Status.OPTIMAL, sq.message
+    assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
+    assert sq.stats["second_order_corrections"] >= 1
+
+
+def _rows(lbg, ubg, m_eq=0):
+    """An evaluator's row data for :func:`needs_correction`: the first ``m_eq`` rows equalities."""
+    lbg, ubg = np.asarray(lbg, float), np.asarray(ubg, float)
+    return types.SimpleNamespace(m=lbg.size, lbg=lbg, ubg=ubg, eq=lbg == ubg)
+
+
+def test_a_rejected_step_is_corrected_where_it_left_the_qps_active_rows():
+    """The second-order correction's trigger: the violation rose, or an inequality row the QP
+    held active (its multiplier's sign naming the bound) moved off that bound, even to the
+    feasible side; rows without a multiplier, and equalities, are the violation's to judge."""
+    from octrans.solvers.sqp.globalisation import needs_correction
+
+    ev = _rows([0.0, 0.0, -np.inf], [0.0, np.inf, 1.0])  # an equality, a lower and an upper bound
+    g = np.array([0.0, 0.0, 1.0])
+    held = types.SimpleNamespace(y=np.array([0.3, -2.0, 0.0, 0.0]))  # the lower bound held active
+    # the curved row ends slack, the violation unchanged (0): corrected
+    assert needs_correction(ev, held, g, 0.0, np.array([0.0, 1e-6, 1.0]), 0.0)
+    # rows where they were: not
+    assert not needs_correction(ev, held, g, 0.0, g.copy(), 0.0)
+    # the upper row moved, but the QP did not hold it: not
+    assert not needs_correction(ev, held, g, 0.0, np.array([0.0, 0.0, 0.5]), 0.0)
+    # the violation rose (the equality): corrected, as before
+    assert needs_correction(ev, held, g, 0.0, np.array([1e-6, 0.0, 1.0]), 1e-6)
+    # the upper row held (positive multiplier) and left: corrected
+    upper = types.SimpleNamespace(y=np.array([0.0, 0.0, 4.0, 0.0]))
+    assert needs_correction(ev, upper, g, 0.0, np.array([0.0, 0.0, 0.9]), 0.0)
+    assert not needs_correction(ev, held, g, 0.0, g, math.inf)
+
+
 def test_a_guess_where_a_constraint_is_flat_is_left_along_negative_curvature():
     """Dido's problem: the most area ``int y dt`` under a curve ``y' = u`` from (0, 0) to (1, 0)
     of length ``int sqrt(1 + u^2) dt = 1.2``.  The optimum is a circular arc: half-angle ``a``

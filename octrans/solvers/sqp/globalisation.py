@@ -58,6 +58,32 @@ def rounding(value: float) -> float:
     return 10 * np.finfo(float).eps * max(1.0, abs(value))
 
 
+def active_row_gap(ev: Evaluator, y: np.ndarray, g: np.ndarray) -> float:
+    """``sum |g_i - b_i|`` over the inequality rows the QP held active (multiplier ``y_i != 0``,
+    ``b_i`` the bound its sign names: CasADi's ``lam < 0`` at a lower bound)."""
+    lam = y[:ev.m]
+    active = ~ev.eq & (lam != 0)
+    bound = np.where(lam[active] < 0, ev.lbg[active], ev.ubg[active])
+    return float(np.sum(np.abs(g[active] - bound)))
+
+
+def needs_correction(ev: Evaluator, step: Step, g: np.ndarray, theta: float, g_trial: np.ndarray,
+                     theta_trial: float) -> bool:
+    """Whether a rejected full step is worth its second-order correction (N&W Sec. 15.6): it
+    raised the violation, or it moved the inequality rows the QP held active off their bounds.
+    A curved row held active by the QP ends ``O(|d|^2)`` off its bound on the feasible side:
+    the violation does not see it, but the objective does, and the correction brings the row
+    back.  (The Alp rider, whose path rows ``|x|^2 >= p(t)`` are active on arcs: with the
+    violation alone as the trigger, trapezoidal and HS 200 nodes ended ``optimal_inaccurate``
+    after 300 iterations; with the rows too, ``optimal`` in 65 and 39.)"""
+    if not math.isfinite(theta_trial):
+        return False
+    if theta_trial >= theta and theta_trial > 0:
+        return True
+    before = active_row_gap(ev, step.y, g)
+    return active_row_gap(ev, step.y, g_trial) > before + rounding(before)
+
+
 class FilterSearch:
     """Backtracking filter line search (Wächter & Biegler 2005, Alg. A): a trial point is
     accepted if the filter accepts it and it decreases the violation ``theta`` or the objective
@@ -94,7 +120,7 @@ class FilterSearch:
                 if alpha == 1.0 and gd < 0 and step.modification.method == "shift" and not step.elastic:
                     trial = self.expanded(it, step, trial, theta, f, gd, tol, barrier)
                 return self.accept(kind, theta, f, trial), alpha_max
-            if alpha == alpha_max and not tried_soc and math.isfinite(tht) and tht >= theta and tht > 0:
+            if alpha == alpha_max and not tried_soc and needs_correction(self.ev, step, it.g, theta, gt, tht):
                 tried_soc = True
                 trial = self.corrected(it, step, gt, theta, f, gd, tol, barrier)
                 if trial is not None:
@@ -195,7 +221,8 @@ class MeritSearch:
             if math.isfinite(ft) and np.all(np.isfinite(gt)):
                 if ft + nu * ev.violation(gt) <= phi0 + ETA * alpha * D + tol:
                     return Trial(zt, ft, gt, alpha), 1.0
-                if alpha == 1.0 and not tried_soc and viol + ev.violation(gt) > 0:
+                if alpha == 1.0 and not tried_soc and (viol + ev.violation(gt) > 0
+                                                       or needs_correction(ev, step, it.g, viol, gt, ev.violation(gt))):
                     tried_soc = True
                     trial = self.corrected(it, step, gt, phi0 + ETA * D + tol)
                     if trial is not None:

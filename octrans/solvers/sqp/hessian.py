@@ -11,6 +11,14 @@ from .iterate import Evaluator, Iterate, csc_pattern
 
 #: a bound counts as active for the augmented-Lagrangian convexification within this relative gap
 ACTIVE_GAP = 1e-9
+#: ... and an inequality row with a multiplier within this one.  A curved row the last QP held
+#: active ends O(|d|^2) off its bound after the step, so 1e-9 dropped it after any step longer
+#: than ~3e-5: on the Alp rider (path rows ``|x|^2 >= p(t)``, HS 200 nodes) the rows left out
+#: carried the negative curvature, and the shift that replaced them (tau ~ 2e-4 against a
+#: smallest reduced curvature of ~8e-6) held the SQP to a linear crawl, 300 iterations. 1e-3 is
+#: measured there (1e-6 kept the crawl); a row the QP's solution leaves is dropped again by
+#: ``steps.StepComputer.settled_convex_qp``.
+ACTIVE_ROW_GAP = 1e-3
 
 
 def at_bounds(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, gap: float) -> np.ndarray:
@@ -56,7 +64,7 @@ class ExactHessian:
         ev = self.ev
         if active is None:
             act = np.flatnonzero((it.lam_x != 0) & at_bounds(it.z, ev.lbz, ev.ubz, ACTIVE_GAP))
-            act_rows = np.flatnonzero(~ev.eq & (it.lam_g != 0) & at_bounds(it.g, ev.lbg, ev.ubg, ACTIVE_GAP))
+            act_rows = np.flatnonzero(~ev.eq & (it.lam_g != 0) & at_bounds(it.g, ev.lbg, ev.ubg, ACTIVE_ROW_GAP))
         else:
             act, act_rows = active
         rows = [it.J[np.flatnonzero(ev.eq)]] if ev.eq.any() else []
