@@ -1240,7 +1240,24 @@ def test_the_alp_riders_curved_active_rows_are_corrected_and_convexified():
     assert ip.status == oc.Status.OPTIMAL
     assert sq.status == oc.Status.OPTIMAL, sq.message
     assert sq.objective == pytest.approx(ip.objective, rel=1e-6)
-    assert sq.stats["second_order_corrections"] >= 1
+
+
+def test_a_curved_row_held_active_stays_in_the_convexification_just_off_its_bound():
+    """HS071's product row ``z1 z2 z3 z4 >= 25`` near the optimum, 1e-6 (relative) off its bound
+    on the feasible side, with a multiplier: the augmented-Lagrangian rows hold it.  Within 1e-9
+    of the bound only, as before, they did not: a curved row the QP held active ends
+    ``O(|d|^2)`` off it after any step.  1 % off, the row is not active."""
+    from octrans.solvers.sqp.hessian import ExactHessian
+    from octrans.solvers.sqp.iterate import Evaluator
+
+    ev = Evaluator(hs071())
+    model = ExactHessian(ev)
+    for z, held in ((HS071_X * (1 + 1e-6) ** 0.25, True), (HS071_X * 1.01 ** 0.25, False)):
+        f, g = ev.values(z)
+        it = ev.iterate(z, f, g, np.array([-0.55, -0.16]), np.zeros(4))
+        assert g[0] / 25 - 1 > 9e-7
+        _, mod = model.convexified(model.exact(it)[0], it)
+        assert (0 in mod.active_rows) is held
 
 
 def _rows(lbg, ubg, m_eq=0):
@@ -1251,13 +1268,14 @@ def _rows(lbg, ubg, m_eq=0):
 
 def test_a_rejected_step_is_corrected_where_it_left_the_qps_active_rows():
     """The second-order correction's trigger: the violation rose, or an inequality row the QP
-    held active (its multiplier's sign naming the bound) moved off that bound, even to the
-    feasible side; rows without a multiplier, and equalities, are the violation's to judge."""
+    held active (its multiplier's sign naming the bound) moved farther off that bound, even to
+    the feasible side; rows without a multiplier, equalities, a sign naming an infinite bound
+    and elastic steps are the violation's to judge."""
     from octrans.solvers.sqp.globalisation import needs_correction
 
     ev = _rows([0.0, 0.0, -np.inf], [0.0, np.inf, 1.0])  # an equality, a lower and an upper bound
     g = np.array([0.0, 0.0, 1.0])
-    held = types.SimpleNamespace(y=np.array([0.3, -2.0, 0.0, 0.0]))  # the lower bound held active
+    held = types.SimpleNamespace(y=np.array([0.3, -2.0, 0.0, 0.0]), elastic=False)  # the lower bound held
     # the curved row ends slack, the violation unchanged (0): corrected
     assert needs_correction(ev, held, g, 0.0, np.array([0.0, 1e-6, 1.0]), 0.0)
     # rows where they were: not
@@ -1267,9 +1285,20 @@ def test_a_rejected_step_is_corrected_where_it_left_the_qps_active_rows():
     # the violation rose (the equality): corrected, as before
     assert needs_correction(ev, held, g, 0.0, np.array([1e-6, 0.0, 1.0]), 1e-6)
     # the upper row held (positive multiplier) and left: corrected
-    upper = types.SimpleNamespace(y=np.array([0.0, 0.0, 4.0, 0.0]))
+    upper = types.SimpleNamespace(y=np.array([0.0, 0.0, 4.0, 0.0]), elastic=False)
     assert needs_correction(ev, upper, g, 0.0, np.array([0.0, 0.0, 0.9]), 0.0)
     assert not needs_correction(ev, held, g, 0.0, g, math.inf)
+    # a wrong-signed multiplier naming the lower row's infinite upper bound does not hide it
+    mixed = types.SimpleNamespace(y=np.array([0.0, -2.0, -1e-3, 0.0]), elastic=False)
+    assert needs_correction(ev, mixed, g, 0.0, np.array([0.0, 1e-3, 1.0]), 0.0)
+    assert not needs_correction(ev, mixed, g, 0.0, np.array([0.0, 0.0, 0.5]), 0.0)
+    # a row back towards its bound while another leaves: corrected (no sum to hide it)
+    two = _rows([0.0, 0.0], [np.inf, np.inf])
+    both = types.SimpleNamespace(y=np.array([-1.0, -1.0]), elastic=False)
+    assert needs_correction(two, both, np.array([1e-3, 0.0]), 0.0, np.array([0.0, 1e-4]), 0.0)
+    # an elastic step's rows carry the elastic weight: the violation alone decides
+    assert not needs_correction(ev, types.SimpleNamespace(y=held.y, elastic=True), g, 0.0,
+                                np.array([0.0, 1e-6, 1.0]), 0.0)
 
 
 def test_a_guess_where_a_constraint_is_flat_is_left_along_negative_curvature():

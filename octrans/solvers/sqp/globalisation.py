@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..qp import INF
 from .barrier import NoBarrier
 from .iterate import Evaluator, Iterate
 from .steps import Step, StepComputer
@@ -58,30 +59,34 @@ def rounding(value: float) -> float:
     return 10 * np.finfo(float).eps * max(1.0, abs(value))
 
 
-def active_row_gap(ev: Evaluator, y: np.ndarray, g: np.ndarray) -> float:
-    """``sum |g_i - b_i|`` over the inequality rows the QP held active (multiplier ``y_i != 0``,
-    ``b_i`` the bound its sign names: CasADi's ``lam < 0`` at a lower bound)."""
-    lam = y[:ev.m]
-    active = ~ev.eq & (lam != 0)
-    bound = np.where(lam[active] < 0, ev.lbg[active], ev.ubg[active])
-    return float(np.sum(np.abs(g[active] - bound)))
+def left_active_rows(ev: Evaluator, step: Step, g: np.ndarray, g_trial: np.ndarray) -> bool:
+    """Whether the step left an inequality row the QP held active (multiplier ``y_i != 0``)
+    farther from the bound its multiplier's sign names (CasADi's ``lam < 0`` at a lower bound)
+    than it was, beyond rounding.  A sign that names an infinite bound, and elastic steps (whose
+    rows carry the elastic weight), say nothing."""
+    if step.elastic:
+        return False
+    lam = step.y[:ev.m]
+    bound = np.where(lam < 0, ev.lbg, ev.ubg)
+    held = ~ev.eq & (lam != 0) & (np.abs(bound) < INF)
+    b, before, after = bound[held], g[held], g_trial[held]
+    slack = 10 * np.finfo(float).eps * np.maximum(1.0, np.abs(after))
+    return bool(np.any(np.abs(after - b) > np.abs(before - b) + slack))
 
 
 def needs_correction(ev: Evaluator, step: Step, g: np.ndarray, theta: float, g_trial: np.ndarray,
                      theta_trial: float) -> bool:
     """Whether a rejected full step is worth its second-order correction (N&W Sec. 15.6): it
-    raised the violation, or it moved the inequality rows the QP held active off their bounds.
-    A curved row held active by the QP ends ``O(|d|^2)`` off its bound on the feasible side:
-    the violation does not see it, but the objective does, and the correction brings the row
-    back.  (The Alp rider, whose path rows ``|x|^2 >= p(t)`` are active on arcs: with the
-    violation alone as the trigger, trapezoidal and HS 200 nodes ended ``optimal_inaccurate``
-    after 300 iterations; with the rows too, ``optimal`` in 65 and 39.)"""
+    raised the violation, or it left rows the QP held active off their bounds
+    (:func:`left_active_rows`).  A curved row held active by the QP ends ``O(|d|^2)`` off its
+    bound on the feasible side: the violation does not see it, but the objective does, and the
+    correction brings the row back.  (The Alp rider, whose path rows ``|x|^2 >= p(t)`` are
+    active on arcs, trapezoidal and HS 200 nodes, the correction in the trust box and the rows
+    in the convexification: 115 and 83 iterations with the violation alone as the trigger, 65
+    and 39 with the rows too; docs/solvers.md, session 37.)"""
     if not math.isfinite(theta_trial):
         return False
-    if theta_trial >= theta and theta_trial > 0:
-        return True
-    before = active_row_gap(ev, step.y, g)
-    return active_row_gap(ev, step.y, g_trial) > before + rounding(before)
+    return (theta_trial >= theta and theta_trial > 0) or left_active_rows(ev, step, g, g_trial)
 
 
 class FilterSearch:
@@ -222,7 +227,7 @@ class MeritSearch:
                 if ft + nu * ev.violation(gt) <= phi0 + ETA * alpha * D + tol:
                     return Trial(zt, ft, gt, alpha), 1.0
                 if alpha == 1.0 and not tried_soc and (viol + ev.violation(gt) > 0
-                                                       or needs_correction(ev, step, it.g, viol, gt, ev.violation(gt))):
+                                                       or left_active_rows(ev, step, it.g, gt)):
                     tried_soc = True
                     trial = self.corrected(it, step, gt, phi0 + ETA * D + tol)
                     if trial is not None:

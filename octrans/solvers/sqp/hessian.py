@@ -15,9 +15,11 @@ ACTIVE_GAP = 1e-9
 #: active ends O(|d|^2) off its bound after the step, so 1e-9 dropped it after any step longer
 #: than ~3e-5: on the Alp rider (path rows ``|x|^2 >= p(t)``, HS 200 nodes) the rows left out
 #: carried the negative curvature, and the shift that replaced them (tau ~ 2e-4 against a
-#: smallest reduced curvature of ~8e-6) held the SQP to a linear crawl, 300 iterations. 1e-3 is
-#: measured there (1e-6 kept the crawl); a row the QP's solution leaves is dropped again by
-#: ``steps.StepComputer.settled_convex_qp``.
+#: smallest reduced curvature of ~8e-6) held the SQP to a linear crawl (233 iterations,
+#: ``optimal_inaccurate``; now 39). 1e-3 is measured there (1e-6 kept the crawl: 184 iterations).
+#: Where the convexified QP's own step is taken (the plain SQP) a row its solution leaves is
+#: dropped again by ``steps.StepComputer.settled_convex_qp``; with face steps the step is the
+#: exact QP's on the face OSQP proposes.
 ACTIVE_ROW_GAP = 1e-3
 
 

@@ -375,12 +375,15 @@ class StepComputer:
         """The second-order correction: the QP re-solved with the constraints re-linearised at
         ``z + d`` (N&W Eq. 18.51), in the step's trust box.  (Without the box, on the Alp rider,
         trapezoidal 200 nodes, the correction of a step held at the box's edge was the long
-        step the box had refused: the objective 6.4e-5 up where the step had lost 4e-11, the box
-        halved every other iteration, 300 iterations, ``optimal_inaccurate``.)"""
+        step the box had refused: the objective 6.4e-5 up where the step had lost 4e-11.  With
+        the box the cell ends ``optimal`` in 65 iterations, without it ``optimal_inaccurate``
+        after 81: docs/solvers.md, session 37.)  An elastic step's QP was inconsistent, often
+        by the box itself: its correction keeps the variable bounds alone."""
         ev, data = self.ev, step.data
         Jd = data.A[:ev.m] @ step.d
-        l = np.concatenate([ev.lbg - g_trial + Jd, data.lz])
-        u = np.concatenate([ev.ubg - g_trial + Jd, data.uz])
+        lz, uz = (ev.lbz - z, ev.ubz - z) if step.elastic else (data.lz, data.uz)
+        l = np.concatenate([ev.lbg - g_trial + Jd, lz])
+        u = np.concatenate([ev.ubg - g_trial + Jd, uz])
         if step.direct:  # P is the exact Hessian on the face: not for OSQP
             res = primal_dual_active_set(step.P, data.q, data.A, l, u, step.d, step.y, max_iter=10, bound_rows=ev.m,
                                          kkt=self.qp.face_kkt)
