@@ -54,9 +54,9 @@ class Trial:
     alpha: float
 
 
-def rounding(value: float) -> float:
-    """What the comparisons forgive: 10 eps max(1, |value|)."""
-    return 10 * np.finfo(float).eps * max(1.0, abs(value))
+def rounding(value):
+    """What the comparisons forgive: 10 eps max(1, |value|) (elementwise for an array)."""
+    return 10 * np.finfo(float).eps * np.maximum(1.0, np.abs(value))
 
 
 def left_active_rows(ev: Evaluator, step: Step, g: np.ndarray, g_trial: np.ndarray) -> bool:
@@ -70,8 +70,7 @@ def left_active_rows(ev: Evaluator, step: Step, g: np.ndarray, g_trial: np.ndarr
     bound = np.where(lam < 0, ev.lbg, ev.ubg)
     held = ~ev.eq & (lam != 0) & (np.abs(bound) < INF)
     b, before, after = bound[held], g[held], g_trial[held]
-    slack = 10 * np.finfo(float).eps * np.maximum(1.0, np.abs(after))
-    return bool(np.any(np.abs(after - b) > np.abs(before - b) + slack))
+    return bool(np.any(np.abs(after - b) > np.abs(before - b) + rounding(after)))
 
 
 def needs_correction(ev: Evaluator, step: Step, g: np.ndarray, theta: float, g_trial: np.ndarray,
